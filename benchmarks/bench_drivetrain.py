@@ -9,7 +9,8 @@ One process. Paths (``run_drivetrain(backend=...)``, RK44 at the config's step):
 * ``python`` (the reference): every mesh, planet bearing, drive and load a Python user function;
 * ``numba``: the same with the mesh force law compiled by numba (still a Python call each);
 * ``compiled``: every mesh (bevel, sun-planet, ring-planet), the planet bearings, the drive and
-  the load as Exudyn symbolic functions (no Python in a step);
+  the load without Python in a step: the meshes in C++ (``native``) or as Exudyn symbolic
+  functions (``symbolic``), :mod:`exudyn_bevel.multibody.native_mesh`; the rest symbolic;
 * ``structure only``: the compiled model with every force function switched off (not a valid
   model, run from the rigid start): the cost of the bodies, shafts, supports, constraints,
   sensors and the solver itself, i.e. what the force functions are measured against.
@@ -38,11 +39,15 @@ from exudyn.itemInterface import SensorNode
 from exudyn_bevel.config import load_toml
 from exudyn_bevel.multibody.drivetrain import add_drivetrain, nominal_speeds
 from exudyn_bevel.multibody.model import solver_steps
+from exudyn_bevel.multibody.native_mesh import using_implementation
 from exudyn_bevel.multibody.parameters import SolverSettings
 from exudyn_bevel.studies import drivetrain as sd
 
 ROOT = Path(__file__).resolve().parents[1]
-PATHS = ("python", "numba", "compiled")
+#: (row label, backend, compiled implementation)
+PATHS = (("python", "python", None), ("numba", "numba", None),
+         ("compiled (symbolic)", "compiled", "symbolic"),
+         ("compiled (native)", "compiled", "native"))
 
 
 def rms_error(a: np.ndarray, b: np.ndarray) -> float:
@@ -95,21 +100,22 @@ def bench(config: str, duration: float, repeat: int) -> list[dict]:
     description, laws = sd.description_from_config(data)
     solver = SolverSettings(**{**data.get("solver", {}), "duration_s": duration})
     rows, runs = [], {}
-    for path in PATHS:
-        t0 = time.perf_counter()        # setup: numba compile / tree build, in a 1 ms run
-        sd.run_drivetrain(description, SolverSettings(**{**data.get("solver", {}),
-                                                         "duration_s": 1e-3}),
-                          backend=path, laws=laws)
-        setup = time.perf_counter() - t0
-        walls, cpus, totals = [], [], []
-        for _ in range(repeat):
-            t0 = time.perf_counter()
-            run = sd.run_drivetrain(description, solver, backend=path, laws=laws)
-            totals.append(time.perf_counter() - t0)
-            walls.append(run.wall_s)
-            cpus.append(run.cpu_s)
-        runs[path] = run
-        rows.append(dict(path=path, per_s=min(walls) / duration, cpu=min(cpus) / duration,
+    for label, path, impl in PATHS:
+        with using_implementation(impl):
+            t0 = time.perf_counter()        # setup: numba compile / tree build, in a 1 ms run
+            sd.run_drivetrain(description, SolverSettings(**{**data.get("solver", {}),
+                                                             "duration_s": 1e-3}),
+                              backend=path, laws=laws)
+            setup = time.perf_counter() - t0
+            walls, cpus, totals = [], [], []
+            for _ in range(repeat):
+                t0 = time.perf_counter()
+                run = sd.run_drivetrain(description, solver, backend=path, laws=laws)
+                totals.append(time.perf_counter() - t0)
+                walls.append(run.wall_s)
+                cpus.append(run.cpu_s)
+        runs[label] = run
+        rows.append(dict(path=label, per_s=min(walls) / duration, cpu=min(cpus) / duration,
                          setup=setup, total=min(totals) / duration))
     walls, cpus = [], []
     for _ in range(repeat):

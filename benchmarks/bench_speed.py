@@ -9,8 +9,10 @@ the runner's step for each ``--step-s``, default the default ``SolverSettings.st
 
 * ``python``: rigid-body gears (NodeRigidBodyRxyz), the connector's Python user function;
 * ``numba``: the same with the force law compiled by numba (still a Python call per stage);
-* ``compiled`` (default): lumped gears with the mesh deflection as a coordinate and the whole
-  law as one Exudyn symbolic expression tree (no Python in a step);
+* ``compiled`` (default): lumped gears with the mesh deflection as a coordinate and the law
+  without Python in a step, in its two implementations: ``native`` (C++, the default where it
+  is built) and ``symbolic`` (one Exudyn symbolic expression tree), chosen per row with
+  ``EXUDYN_BEVEL_COMPILED`` (:mod:`exudyn_bevel.multibody.native_mesh`);
 * ``floor``: the compiled numba RK4 of the same equations (reference integrator, h = 1e-5 s,
   no event location): what a step costs without Exudyn.
 
@@ -45,10 +47,14 @@ from exudyn_bevel.gears.faults import ToothFault
 from exudyn_bevel.gears.stiffness import mesh_stiffness_table
 from exudyn_bevel.multibody import reference
 from exudyn_bevel.multibody.model import solver_steps
+from exudyn_bevel.multibody.native_mesh import compiled_implementation, using_implementation
 from exudyn_bevel.multibody.parameters import MeshModel, SolverSettings
 from exudyn_bevel.studies.simulation import run
 
-PATHS = ("python", "numba", "compiled")
+#: (row label, kernel_backend, compiled implementation)
+PATHS = (("python", "python", None), ("numba", "numba", None),
+         ("compiled (symbolic)", "compiled", "symbolic"),
+         ("compiled (native)", "compiled", "native"))
 
 
 def rms_error(a: np.ndarray, b: np.ndarray) -> float:
@@ -86,20 +92,21 @@ def bench(fault: str, contact: str, duration: float, repeat: int,
     rows.append(dict(path="floor (numba RK4)", per_s=min(floor) / duration,
                      cpu=min(cpus) / duration,
                      err=rms_error(floor_run.response.y1_acceleration, y_ref), setup=0.0))
-    for path in PATHS:
+    for label, path, impl in PATHS:
         solver = dataclasses.replace(cfg.solver, kernel_backend=path)
-        # setup: a 1 ms run pays the numba compile / the symbolic tree build once
-        t0 = time.perf_counter()
-        run(cfg.replace(solver=dataclasses.replace(solver, duration_s=1e-3)), table=table)
-        setup = time.perf_counter() - t0
-        walls, cpus = [], []
-        for _ in range(repeat):
-            c0 = time.process_time()
-            out = run(cfg.replace(solver=solver), table=table)
-            cpus.append(time.process_time() - c0)
-            walls.append(out.response.meta["wall_s"])
-            cpus[-1] = out.response.meta.get("cpu_s", cpus[-1])
-        rows.append(dict(path=path, per_s=min(walls) / duration, setup=setup,
+        with using_implementation(impl):
+            # setup: a 1 ms run pays the numba compile / the symbolic tree build once
+            t0 = time.perf_counter()
+            run(cfg.replace(solver=dataclasses.replace(solver, duration_s=1e-3)), table=table)
+            setup = time.perf_counter() - t0
+            walls, cpus = [], []
+            for _ in range(repeat):
+                c0 = time.process_time()
+                out = run(cfg.replace(solver=solver), table=table)
+                cpus.append(time.process_time() - c0)
+                walls.append(out.response.meta["wall_s"])
+                cpus[-1] = out.response.meta.get("cpu_s", cpus[-1])
+        rows.append(dict(path=label, per_s=min(walls) / duration, setup=setup,
                          cpu=min(cpus) / duration,
                          err=rms_error(out.response.y1_acceleration, y_ref)))
     base = rows[0]["per_s"]
@@ -188,7 +195,7 @@ def main() -> None:
         r = bench_rig(args.rig_duration_s, args.repeat)
         print(f"### rig {r['duration']:g} s end to end (82.4 N m, 25.6 kHz record, "
               f"{r['oversampling']}x solver output, {r['samples']} samples; min over "
-              f"{args.repeat})\n")
+              f"{args.repeat}; compiled implementation {compiled_implementation()})\n")
         print("| what | wall s | share | CPU s |")
         print("|---|---|---|---|")
         print(f"| run() total | {r['total']:.2f} | {r['ratio']:.2f} x solve | {r['cpu']:.2f} |")

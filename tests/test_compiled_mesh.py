@@ -1,5 +1,6 @@
 """The compiled gear-mesh connector (backend "compiled": lambda, the law and Q = -F dlambda/dq
-as one Exudyn symbolic expression) against the Python connector of the same kinematics.
+in C++ or as one Exudyn symbolic expression) against the Python connector of the same
+kinematics.
 
 The reference is the Python user function (plain floats, the Python force kernel), evaluated at
 random states: carrier angles over several turns, every flank region (drive, backlash gap,
@@ -75,7 +76,8 @@ def _mesh(kind, law, backend, mbs):
     ("spur", "pairs", 2, "mean"), ("internal", "paper", None, "mean"),
     ("spur", "paper", 5, "instantaneous"), ("internal", "pairs", None, "instantaneous"),
 ])
-def test_compiled_carrier_mesh_equals_python_pointwise(kind, contact, broken, damping_mode):
+def test_compiled_carrier_mesh_equals_python_pointwise(kind, contact, broken, damping_mode,
+                                                      implementation):
     """3000 random states: carrier angle in [-20, 20] rad, centre displacements of 0.1 mm,
     spins over many pitches, lambda set on the drive flank, in the gap or on the coast flank
     (through the planet spin, whose coefficient is constant), random rates, t in [0, 1] s."""
@@ -110,14 +112,24 @@ def test_compiled_carrier_mesh_equals_python_pointwise(kind, contact, broken, da
         worst = max(worst, float(np.max(np.abs(got - expected))))
         scale = max(scale, float(np.max(np.abs(expected))))
     assert min(counts.values()) > 700
-    # same formulas in another evaluation order; the table angle is wrapped by fmod in the
-    # tree (rounding ~1e-13 rad at 40 rad): 1e-9 of the largest generalised force bounds it
-    assert worst <= 1e-9 * scale, (worst, scale)
+    _assert_equal(implementation, worst, scale)
 
 
-def test_compiled_fixed_spur_mesh_equals_python_and_refuses_eight_coordinates():
+def _assert_equal(implementation, worst, scale):
+    """native: the Python kernel's operations in its order (no fused multiply-add): equal to
+    the bit. symbolic: the same formulas in another evaluation order, the table angle wrapped by
+    fmod in the tree (rounding ~1e-13 rad at 40 rad): 1e-9 of the largest force bounds it."""
+    assert scale > 1e3
+    if implementation == "native":
+        assert worst == 0.0, (worst, scale)
+    else:
+        assert worst <= 1e-9 * scale, (worst, scale)
+
+
+def test_compiled_fixed_spur_mesh_equals_python_and_eight_coordinates(implementation):
     """A fixed-frame spur pair on two planar nodes (6 coordinates) with a prescribed-free
-    gear 1: compiled = Python at random states; 8 coordinates are refused by name."""
+    gear 1: compiled = Python at random states. 8 coordinates: the symbolic implementation
+    refuses them by name, the native one equals Python there too."""
     law = _law("pairs", 3)
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
@@ -139,19 +151,36 @@ def test_compiled_fixed_spur_mesh_equals_python_and_refuses_eight_coordinates():
         got = np.array(items.symbolic.evaluate(mbs, t, q, q_t))
         worst = max(worst, float(np.max(np.abs(got - expected))))
         scale = max(scale, float(np.max(np.abs(expected))))
-    assert scale > 1e3 and worst <= 1e-9 * scale
+    _assert_equal(implementation, worst, scale)
     c, d = _node(mbs, 4), _node(mbs, 4)
     g3 = GearBody(spin=(c, 3), axis=Z, centre_m=[0, 0, 0], teeth=18,
                   translation=((c, 0), (c, 1), (c, 2)))
     g4 = GearBody(spin=(d, 3), axis=-Z, centre_m=[0.09, 0, 0], teeth=36,
                   translation=((d, 0), (d, 1), (d, 2)))
-    with pytest.raises(ParameterError, match="8 coordinates.*at most 7"):
-        add_gear_mesh(mbs, g3, g4, law, kind="spur", pressure_angle_rad=ALPHA,
-                      pitch_radius1_m=0.03, backend="compiled")
+    if implementation == "symbolic":
+        with pytest.raises(ParameterError, match="8 coordinates.*at most 7"):
+            add_gear_mesh(mbs, g3, g4, law, kind="spur", pressure_angle_rad=ALPHA,
+                          pitch_radius1_m=0.03, backend="compiled")
+        return
+    items = add_gear_mesh(mbs, g3, g4, law, kind="spur", pressure_angle_rad=ALPHA,
+                          pitch_radius1_m=0.03, backend="compiled")
+    assert len(items.coordinates) == 8
+    worst = scale = 0.0
+    for _ in range(300):
+        q = list(rng.normal(0.0, 1e-4, 8))
+        q[3] = rng.uniform(-30.0, 30.0)
+        q[7] = (rng.uniform(-150e-6, 150e-6) - float(np.dot(items.gradient[:7], q[:7]))) \
+            / items.gradient[7]
+        q_t = list(rng.normal(0.0, 1e-2, 8))
+        expected = np.array(items.reference_function(mbs, 0.2, 0, q, q_t))
+        got = np.array(items.symbolic.evaluate(mbs, 0.2, q, q_t))
+        worst = max(worst, float(np.max(np.abs(got - expected))))
+        scale = max(scale, float(np.max(np.abs(expected))))
+    _assert_equal(implementation, worst, scale)
 
 
 @pytest.mark.parametrize("backlash_um", [0.0, 12.0])
-def test_compiled_constant_table_law_equals_python(backlash_um):
+def test_compiled_constant_table_law_equals_python(backlash_um, implementation):
     """The paper law of a constant one-pair table (the planetary stage's constant mesh
     stiffness) is compiled as one leaf without tree or wrap: still equal to the Python
     kernel at random states, with and without a dead zone."""
@@ -162,7 +191,7 @@ def test_compiled_constant_table_law_equals_python(backlash_um):
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
     items = _mesh("internal", law, "compiled", mbs)
-    assert items.symbolic.n_leaves == 1
+    assert items.symbolic.n_leaves == (1 if implementation == "symbolic" else 0)
     rng = np.random.default_rng(5)
     worst = scale = 0.0
     for _ in range(500):
@@ -173,7 +202,7 @@ def test_compiled_constant_table_law_equals_python(backlash_um):
         got = np.array(items.symbolic.evaluate(mbs, 0.3, q, q_t))
         worst = max(worst, float(np.max(np.abs(got - expected))))
         scale = max(scale, float(np.max(np.abs(expected))))
-    assert scale > 1e3 and worst <= 1e-9 * scale
+    _assert_equal(implementation, worst, scale)
 
 
 @pytest.mark.parametrize("pin_error_m", [0.0, 2e-5])
@@ -217,7 +246,7 @@ def test_planet_bearing_split_is_minus_the_potential_gradient_and_compiles(pin_e
                                    atol=1e-9 * k * 0.06)
 
 
-def test_compiled_drivetrain_follows_the_python_one():
+def test_compiled_drivetrain_follows_the_python_one(implementation):
     """spur + bevel + planetary chain with a quadratic load (every compiled element: pair
     meshes in the rotated layout, planet meshes, bearings, drive, load), 4 ms from the loaded
     static state: mesh forces and accelerations equal the Python path's. Same formulas in

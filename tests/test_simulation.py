@@ -42,6 +42,7 @@ def test_simulate_contract(tmp_path):
     assert params["input_torque_nm"] == pytest.approx(32.0 * params["base_radius1_m"]
                                                       / params["base_radius2_m"])
     assert params["contact"] == "pairs" and params["failed"] is False
+    assert params["compiled_implementation"] == "native"     # the default path, said
     assert (out / "stiffness.csv").read_text().startswith("theta1_deg,k_N_per_m")
     # the y1 column is the paper's output: mesh-force driven, not zero
     assert np.std(data[:, header.index("y1_acc_m_per_s2")]) > 0

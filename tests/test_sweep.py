@@ -305,18 +305,28 @@ def test_report_files_of_a_sweep(serial_sweep):
 
 
 @pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to find the workers")
-def test_a_killed_worker_is_replaced_and_its_runs_retried(serial_sweep, tmp_path):
-    p, base, grid, out = _start_sweep(tmp_path)
+def test_a_killed_worker_is_replaced_and_its_runs_retried(tmp_path):
+    # runs of 6 simulated seconds (about 1.5 s each on the compiled path): a worker killed
+    # 2 s after it appeared (about 1.5 s to import the package) dies inside its first run
+    slow = {"grid": {**GRID["grid"], "solver.duration_s": [6.0]}}
+    serial = tmp_path / "serial"
+    with cf.ThreadPoolExecutor(max_workers=1) as ex:
+        Sweep(_base(), parse_grid(slow), serial).run(ex)
+    base, grid = _write_inputs(tmp_path, slow)
+    out = tmp_path / "o"
+    p = _cli(["--config", str(base), "--grid", str(grid), "--out", str(out), "--jobs", "2"])
     assert _wait_for(lambda: len(pool_workers(p.pid)) >= 2, 120), "no worker started"
     workers = pool_workers(p.pid)
-    time.sleep(2.0)  # the workers have imported the package and are running
+    time.sleep(2.0)
+    done = list(out.glob("runs/*/run.json"))
+    assert len(done) < 2, f"{len(done)} runs finished before the kill: lengthen them"
     os.kill(workers[0], signal.SIGKILL)
     _, err = p.communicate(timeout=300)
     assert p.returncode == 0, err  # every run retried on a new pool and ok
     rows = _rows(out)
     retried = [json.loads((out / "runs" / r["run"] / "run.json").read_text()) for r in rows]
     assert all(r["status"] == "ok" for r in retried)
-    assert _without_wall(_rows(out)) == _without_wall(_rows(serial_sweep))
+    assert _without_wall(rows) == _without_wall(_rows(serial))
 
 
 # ---------------------------------------------------------------------------------------------

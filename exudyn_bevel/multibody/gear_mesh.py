@@ -42,13 +42,14 @@ frame that carries the line of action: ``theta1 - k1 phi + mesh_angle_offset_rad
 Generalised force: ``Q = -F dlambda/dq`` over the coordinates of the object's nodes (an
 ``ObjectGenericODE2`` with ``forceUserFunction``; q arrives without reference coordinates).
 Backends ``"python"`` (plain, the test reference), ``"numba"`` (compiled force law, still a
-Python call per evaluation) and ``"compiled"``: lambda, the law and Q as one Exudyn symbolic
-expression (:func:`exudyn_bevel.multibody.symbolic_mesh.symbolic_connector_force`), from the
-same formulas (:class:`MeshKinematics` on :mod:`exudyn_bevel.multibody.expression_ops`). Exudyn
-1.13.6 symbolic functions take at most 7 coordinates per object
-(:data:`SYMBOLIC_MAX_COORDINATES`): a planet mesh sees sun (or ring) x, y, theta, the planet's
-and the carrier angle; a pair stage keeps each gear's translations along a basis containing
-the line of action (``GearBody.translation_basis``), so its mesh sees 4 coordinates.
+Python call per evaluation) and ``"compiled"``: lambda, the law and Q without Python
+(:func:`exudyn_bevel.multibody.native_mesh.compiled_connectors_force`), from the same formulas
+(:class:`MeshKinematics`): natively in C++ (the default where the module is built), or as one
+Exudyn symbolic expression on :mod:`exudyn_bevel.multibody.expression_ops`. Exudyn 1.13.6
+symbolic functions take at most 7 coordinates per object (:data:`SYMBOLIC_MAX_COORDINATES`):
+a planet mesh sees sun (or ring) x, y, theta, the planet's and the carrier angle; a pair stage
+keeps each gear's translations along a basis containing the line of action
+(``GearBody.translation_basis``), so its mesh sees 4 coordinates.
 """
 from __future__ import annotations
 
@@ -67,10 +68,9 @@ from exudyn_bevel.multibody.expression_ops import FLOAT_OPS, Const, add
 from exudyn_bevel.multibody.mesh_force import (
     MeshForceLaw, compiled_kernels, mesh_force_kernel, transmission_error_kernel,
 )
+from exudyn_bevel.multibody.native_mesh import compiled_connectors_force
 from exudyn_bevel.multibody.parts import node_size
-from exudyn_bevel.multibody.symbolic_mesh import (
-    SYMBOLIC_MAX_COORDINATES, symbolic_connector_force, symbolic_connectors_force,
-)
+from exudyn_bevel.multibody.symbolic_mesh import SYMBOLIC_MAX_COORDINATES
 
 __all__ = ["GearBody", "CarrierBody", "LineOfAction", "GearMeshItems", "MESH_KINDS",
            "bevel_cone_angles", "line_of_action", "mesh_gradient_terms", "add_gear_mesh",
@@ -385,10 +385,10 @@ def add_gear_mesh(mbs: exu.MainSystem, gear1: GearBody, gear2: GearBody, law: Me
     turns with it (planet meshes). ``prescribed_spin1`` (theta1_0, Omega): gear 1 turns as
     theta1_0 + Omega t (a speed source; its spin coordinate gets no gradient and should be
     locked). ``backend`` "python", "numba" (the force law compiled, still a Python call) or
-    "compiled" (lambda, the law and Q as one Exudyn symbolic expression,
-    :func:`exudyn_bevel.multibody.symbolic_mesh.symbolic_connector_force`; the object may
-    have at most :data:`SYMBOLIC_MAX_COORDINATES` coordinates). ``locked``: (node, coordinate)
-    pairs held at zero by constraints (e.g. a fixed ring): no gradient, read as 0, and nodes
+    "compiled" (lambda, the law and Q without Python,
+    :func:`exudyn_bevel.multibody.native_mesh.compiled_connectors_force`; the symbolic
+    implementation takes at most :data:`SYMBOLIC_MAX_COORDINATES` coordinates).
+    ``locked``: (node, coordinate) pairs held at zero by constraints (e.g. a fixed ring): no gradient, read as 0, and nodes
     with nothing else left out (the explicit solvers move locked coordinates inside a step and
     reset them at its end: a mesh reading them would see that).
     """
@@ -445,12 +445,7 @@ def add_gear_mesh(mbs: exu.MainSystem, gear1: GearBody, gear2: GearBody, law: Me
                                       else backend)
     symbolic = None
     if backend == "compiled":
-        if n_q > SYMBOLIC_MAX_COORDINATES:
-            raise ParameterError(
-                f"backend = 'compiled': the mesh object has {n_q} coordinates (nodes "
-                f"{nodes}); valid: at most {SYMBOLIC_MAX_COORDINATES} (Exudyn 1.13.6 symbolic "
-                "user functions), or backend 'python' / 'numba'")
-        symbolic = symbolic_connector_force(mbs, law, kin)
+        symbolic = compiled_connectors_force(mbs, [law], [kin])
         uf = symbolic.user_function
     else:
         uf = reference
@@ -574,12 +569,9 @@ def merge_compiled_meshes(mbs: exu.MainSystem, meshes: list[GearMeshItems]
     if any(m.backend != "compiled" for m in meshes):
         raise ParameterError("merge_compiled_meshes: every mesh must have backend 'compiled'")
     nodes, offsets, off = _node_offsets(mbs, (nd for m in meshes for nd in m.nodes))
-    if off > SYMBOLIC_MAX_COORDINATES:
-        raise ParameterError(f"merge_compiled_meshes: {off} coordinates (nodes {nodes}); valid: "
-                             f"at most {SYMBOLIC_MAX_COORDINATES}")
     kins = [_remapped(m.kinematics, [offsets[nd] + c for nd, c in m.coordinates], off)
             for m in meshes]
-    sym = symbolic_connectors_force(mbs, [m.law for m in meshes], kins)
+    sym = compiled_connectors_force(mbs, [m.law for m in meshes], kins)
     obj = int(meshes[0].object)
     mbs.SetObjectParameter(obj, "nodeNumbers", list(nodes))
     mbs.SetObjectParameter(obj, "forceUserFunction", sym.user_function)

@@ -63,8 +63,9 @@ from exudyn_bevel.multibody.mesh_force import (
     PAPER_COORDINATES, MeshForceLaw, TransmissionError, _geometry_values, build_mesh_law,
     compiled_kernels, mesh_force_series, transmission_error_kernel,
 )
+from exudyn_bevel.multibody.expression_ops import Const
 from exudyn_bevel.multibody.gear_mesh import (
-    GearBody, LineOfAction, add_gear_mesh, line_of_action, mesh_kernels,
+    GearBody, LineOfAction, MeshKinematics, add_gear_mesh, line_of_action, mesh_kernels,
 )
 from exudyn_bevel.gears.mesh_table import MeshStiffnessTable
 from exudyn_bevel.errors import ParameterError, check_choice, check_int, check_range
@@ -621,7 +622,6 @@ def _add_lumped_pair(mbs: exu.MainSystem, law: MeshForceLaw, frames: _Frames, st
                      kernel_backend: str, acceleration_sensor: bool = True) -> LumpedPairItems:
     """The pair with lumped bodies and the mesh deflection as a coordinate (LumpedPairItems)."""
     from exudyn.itemInterface import NodePoint, Node1D
-    from exudyn_bevel.multibody.symbolic_mesh import symbolic_mesh_force
 
     omega = 2.0 * math.pi * operating.speed_rpm / 60.0
     speed = operating.drive == "speed"
@@ -683,7 +683,7 @@ def _add_lumped_pair(mbs: exu.MainSystem, law: MeshForceLaw, frames: _Frames, st
     if speed:
         spin_lock = mbs.AddObject(CoordinateConstraint(markerNumbers=[m_ground_c, m_spin1]))
     if kernel_backend == "compiled":
-        symbolic = symbolic_mesh_force(mbs, law, prescribed=prescribed)
+        symbolic = compiled_pair_mesh_force(mbs, law, prescribed)
         uf = symbolic.user_function
     else:
         symbolic = None
@@ -719,7 +719,26 @@ def _add_lumped_pair(mbs: exu.MainSystem, law: MeshForceLaw, frames: _Frames, st
         meta={"mesh": law.summary(), "tilts_locked": (True, True), "drive": operating.drive,
               "kernel_backend": kernel_backend, "_monitor": [0.0],
               "_lambda_reader": read_lambda, "_user_function": uf,
-              "tree_leaves": None if symbolic is None else symbolic.n_leaves})
+              "tree_leaves": None if symbolic is None else symbolic.n_leaves,
+              "compiled_implementation": None if symbolic is None
+              else symbolic.implementation})
+
+
+def compiled_pair_mesh_force(mbs: exu.MainSystem, law: MeshForceLaw, prescribed):
+    """The compiled force [0, -F] of the lumped pair's 2-coordinate mesh object [theta1, s]
+    (lambda = s + r1 theta1_prescribed - e): natively (the same :class:`MeshKinematics` over
+    [theta1, s] as a gear-mesh connector) or as the symbolic tree
+    (:func:`exudyn_bevel.multibody.native_mesh.compiled_implementation`)."""
+    from exudyn_bevel.multibody.native_mesh import (compiled_implementation,
+                                                    native_connectors_force)
+    if compiled_implementation() == "symbolic":
+        from exudyn_bevel.multibody.symbolic_mesh import symbolic_mesh_force
+        return symbolic_mesh_force(mbs, law, prescribed=prescribed)
+    pres = None if prescribed is None else tuple(float(v) for v in prescribed)
+    kin = MeshKinematics(n_q=2, linear=Const((0.0, 1.0)),
+                         i_spin1=0 if prescribed is None else None, offset_rad=0.0,
+                         prescribed=pres, r1_prescribed=0.0 if pres is None else float(law.g[3]))
+    return native_connectors_force([law], [kin])
 
 
 def _two_coordinate_user_function(law: MeshForceLaw, prescribed, backend: str):
@@ -1133,7 +1152,8 @@ def simulate(mbs: exu.MainSystem, items: BevelPairItems, solver: SolverSettings 
     meta = {"solver": solver.solver, "step_s": h, "step_requested_s": solver.step_s,
             "duration_s": duration, "sample_rate_hz": fs, "mesh": items.law.summary(),
             "drive": items.drive, "tilts_locked": items.tilts_locked,
-            "kernel_backend": items.meta.get("kernel_backend", "python")}
+            "kernel_backend": items.meta.get("kernel_backend", "python"),
+            "compiled_implementation": items.meta.get("compiled_implementation")}
     print_old = exu.config.printToConsole
     exu.config.printToConsole = False
     error = None
@@ -1163,8 +1183,11 @@ def simulate(mbs: exu.MainSystem, items: BevelPairItems, solver: SolverSettings 
     meta["time_reached_s"] = t_reached
     if error is None and state["failure"] is not None:
         error = state["failure"]
-    result = _collect(mbs, items, min(t_reached, duration) if error else duration, fs, meta, a0,
-                      decimate)
+    # a diverged run's stored samples end in inf / NaN (found and cut off just below): their
+    # products there are expected to be invalid, not a warning for the user
+    with np.errstate(invalid="ignore", over="ignore"):
+        result = _collect(mbs, items, min(t_reached, duration) if error else duration, fs,
+                          meta, a0, decimate)
     # the samples are checked whatever the run said: without a post-step function this is
     # where divergence is found, and before an Exudyn error it names the cause that came first
     bad = _first_bad_sample(result, divergence_limit_m)

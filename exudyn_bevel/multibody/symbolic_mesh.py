@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -400,6 +400,7 @@ class SymbolicMeshForce:
     n_leaves: int
     law: MeshForceLaw
     _keep: list = field(default_factory=list, repr=False)
+    implementation: ClassVar[str] = "symbolic"
 
     def evaluate(self, mbs: exu.MainSystem, t: float, q, q_t) -> list[float]:
         """The generalized force [0, -F] at one state (C++ evaluation, for tests)."""

@@ -671,6 +671,8 @@ def _simulate_into(cfg: RunConfig, table: MeshStiffnessTable, out: Path,
     params = run_parameters(cfg, table, result.response)
     params.update({"failed": False, "wall_s": result.info["run_wall_s"],
                    "steps": result.response.meta.get("steps"),
+                   "compiled_implementation":
+                   result.response.meta.get("compiled_implementation"),
                    "warnings": result.info["warnings"], "acceleration": acceleration,
                    "oversampling": result.info["oversampling"],
                    "solver_end_s": result.info["solver_end_s"]})

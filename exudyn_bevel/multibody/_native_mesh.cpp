@@ -1,0 +1,440 @@
+// Gear-mesh generalized forces in C++, called by Exudyn without Python.
+//
+// The formulas are those of exudyn_bevel/multibody/mesh_force.py (mesh_force_kernel, _lookup,
+// transmission_error_kernel) and gear_mesh.py (MeshKinematics.evaluate), operation for
+// operation in the same order, so that a force here equals the Python reference bit for bit
+// (compiled with -ffp-contract=off: no fused multiply-add).
+//
+// How Exudyn calls it: an ObjectGenericODE2 forceUserFunction is stored as a
+// std::function<StdVector(const MainSystem&, Real, Index, StdVector, StdVector)>. When the
+// Python object given to Exudyn is a pybind11 function bound from a plain C++ function of
+// exactly that type, pybind11's std::function caster takes the C++ function pointer itself
+// (its "stateless function" path) instead of wrapping a Python call. That needs the two
+// modules to share pybind11's internals (same internals version, compiler, library and ABI
+// tag; the build sets the tag of Exudyn's wheels): shares_exudyn_internals() says so.
+//
+// A plain function pointer carries no state, so the module holds N_SLOTS slots and exports
+// one function per slot (force_0 ... force_{N_SLOTS-1}); Python configures a slot with the
+// laws and kinematics of one object and hands Exudyn that slot's function.
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <utility>
+#include <vector>
+
+// Exudyn's MainSystem: only its name enters the function type (a reference is passed, never
+// used here); the mangled name must equal Exudyn's (global namespace, class).
+class MainSystem {};
+
+namespace py = pybind11;
+using StdVector = std::vector<double>;
+
+namespace {
+
+constexpr double INF = std::numeric_limits<double>::infinity();
+constexpr int N_SLOTS = 512;
+
+// Python's float % (sign of the divisor), CPython float_rem
+inline double py_mod(double x, double y) {
+    double m = std::fmod(x, y);
+    if (m != 0.0) {
+        if ((y < 0.0) != (m < 0.0)) m += y;
+    } else {
+        m = std::copysign(0.0, y);
+    }
+    return m;
+}
+
+inline long py_imod(long j, long n) {
+    long r = j % n;
+    return r < 0 ? r + n : r;
+}
+
+struct Law {
+    int pairs_mode = 1, instantaneous = 0;
+    double b = 0, c_mean = 0, c_factor = 0, pitch = 1, period = 1, mirror = 0, phi_hi = 0,
+           window = 0;
+    long n_pairs = 1;
+    std::vector<long> pair_kind;
+    StdVector grid;
+    long n_phi = 0;
+    std::vector<long> cell_start;
+    long n_cells = 1;
+    double cell_width = 1;
+    StdVector k_grid, s_grid;
+};
+
+struct TE {
+    int mode = 0;
+    double amplitude = 0, omega = 0, phase = 0;
+    StdVector tab_t, tab_e;
+    double period = 1;
+    long n_tab = 0;
+};
+
+using Sparse = std::vector<std::pair<int, double>>;
+
+struct Kinematics {
+    int n_q = 0;
+    StdVector linear;        // dense
+    Sparse linear_s, a_p, a_q;
+    int i_spin1 = -1;        // -1: prescribed gear-1 angle
+    double offset = 0;
+    int prescribed = 0;
+    double theta0 = 0, omega = 0, r1 = 0;
+    int i_carrier = -1;      // -1: fixed frame
+    double k1 = 0, pv = 0, qv = 0, rv = 0, spin_term = 0;
+};
+
+struct Mesh {
+    Law law;
+    TE te;
+    Kinematics kin;
+};
+
+struct Slot {
+    bool used = false;
+    int n_q = 0;
+    std::vector<Mesh> meshes;
+};
+
+Slot slots[N_SLOTS];
+
+double lookup(double phi, long kind, const Law& L, const StdVector& values) {
+    const StdVector& grid = L.grid;
+    long c = static_cast<long>((phi - grid[0]) / L.cell_width);
+    if (c < 0 || phi < grid[0]) return INF;
+    if (c >= L.n_cells) c = L.n_cells - 1;
+    long i = L.cell_start[c];
+    while (i < L.n_phi - 1 && grid[i + 1] <= phi) ++i;
+    if (i >= L.n_phi - 1) return INF;
+    long base = kind * L.n_phi + i;
+    double v0 = values[base], v1 = values[base + 1], x0 = grid[i];
+    if (phi == x0 && v0 != INF) return v0;
+    if (v0 == INF || v1 == INF) return INF;
+    return v0 + (phi - x0) / (grid[i + 1] - x0) * (v1 - v0);
+}
+
+// mesh_force_kernel: the force F along the line of action
+double mesh_force(double theta1, double lam, double lam_dot, const Law& L) {
+    // a non-finite angle has no pair (the Python kernel raises on it): NaN, so that the runner
+    // stops on a non-finite state and says so
+    if (!std::isfinite(theta1)) return std::numeric_limits<double>::quiet_NaN();
+    const double lo = L.grid[0];
+    const double th = py_mod(theta1, L.period);
+    if (L.pairs_mode == 0) {
+        double k_m = 0.0;
+        long j = static_cast<long>(std::ceil((th - L.phi_hi) / L.pitch));
+        long j_end = static_cast<long>(std::floor(th / L.pitch));
+        for (; j <= j_end; ++j) {
+            double phi = th - j * L.pitch;
+            if (0.0 <= phi && phi < L.phi_hi) {
+                long kind = L.pair_kind[py_imod(j, L.n_pairs)];
+                double k = lookup(phi, kind, L, L.k_grid);
+                if (k != INF) k_m += k;
+            }
+        }
+        double c = L.instantaneous ? L.c_factor * std::sqrt(k_m) : L.c_mean;
+        if (lam > L.b) return k_m * (lam - L.b) + c * lam_dot;
+        if (lam < -L.b) return k_m * (lam + L.b) + c * lam_dot;
+        return c * lam_dot;
+    }
+    double force = 0.0, k_c = 0.0;
+    if (lam > L.b) {
+        long j = static_cast<long>(std::ceil((th - L.phi_hi) / L.pitch));
+        long j_end = static_cast<long>(std::floor((th - lo) / L.pitch));
+        for (; j <= j_end; ++j) {
+            double phi = th - j * L.pitch;
+            long kind = L.pair_kind[py_imod(j, L.n_pairs)];
+            double s = (0.0 <= phi && phi <= L.window) ? 0.0 : lookup(phi, kind, L, L.s_grid);
+            if (s != INF && lam - s > L.b) {
+                double k = lookup(phi, kind, L, L.k_grid);
+                if (k != INF && k > 0.0) {
+                    force += k * (lam - s - L.b);
+                    k_c += k;
+                }
+            }
+        }
+    } else if (lam < -L.b) {
+        double base = L.mirror - th;
+        long j = static_cast<long>(std::ceil((lo - base) / L.pitch));
+        long j_end = static_cast<long>(std::floor((L.phi_hi - base) / L.pitch));
+        for (; j <= j_end; ++j) {
+            double phi = base + j * L.pitch;
+            long kind = L.pair_kind[py_imod(j, L.n_pairs)];
+            double s = (0.0 <= phi && phi <= L.window) ? 0.0 : lookup(phi, kind, L, L.s_grid);
+            if (s != INF && lam + s < -L.b) {
+                double k = lookup(phi, kind, L, L.k_grid);
+                if (k != INF && k > 0.0) {
+                    force += k * (lam + s + L.b);
+                    k_c += k;
+                }
+            }
+        }
+    }
+    if (k_c > 0.0) {
+        double c = L.instantaneous ? L.c_factor * std::sqrt(k_c) : L.c_mean;
+        force += c * lam_dot;
+    }
+    return force;
+}
+
+// transmission_error_kernel: e(t), de/dt
+std::pair<double, double> transmission_error(double t, const TE& T) {
+    if (T.mode == 0) {
+        double arg = T.omega * t + T.phase;
+        return {T.amplitude * std::sin(arg), T.amplitude * T.omega * std::cos(arg)};
+    }
+    const StdVector& tt = T.tab_t;
+    const StdVector& ee = T.tab_e;
+    double t0 = tt[0];
+    double tau = py_mod(t - t0, T.period) + t0;
+    long last = T.n_tab - 1;
+    if (tau >= tt[last]) {
+        double span = t0 + T.period - tt[last];
+        if (span <= 0.0) return {ee[last], 0.0};
+        double slope = (ee[0] - ee[last]) / span;
+        return {ee[last] + slope * (tau - tt[last]), slope};
+    }
+    long lo = 0, hi = last;
+    while (hi - lo > 1) {
+        long mid = (lo + hi) / 2;
+        if (tt[mid] <= tau) lo = mid; else hi = mid;
+    }
+    double slope = (ee[hi] - ee[lo]) / (tt[hi] - tt[lo]);
+    return {ee[lo] + slope * (tau - tt[lo]), slope};
+}
+
+inline double dot(const StdVector& q, const Sparse& a) {
+    double out = 0.0;
+    for (const auto& iv : a) out += q[iv.first] * iv.second;
+    return out;
+}
+
+// expression_ops.add: a sum that leaves out exact zeros, left to right
+struct Adder {
+    double v = 0.0;
+    bool any = false;
+    Adder& operator<<(double x) {
+        if (x == 0.0) return *this;
+        v = any ? v + x : x;
+        any = true;
+        return *this;
+    }
+};
+
+// MeshKinematics.evaluate, then Q += -F dlambda/dq
+void add_mesh_force(const Mesh& m, double t, const StdVector& q, const StdVector& q_t,
+                    StdVector& out) {
+    const Kinematics& K = m.kin;
+    auto te = transmission_error(t, m.te);
+    double lam = dot(q, K.linear_s);
+    double theta, lam_t;
+    double f;
+    if (K.i_carrier < 0) {
+        lam_t = dot(q_t, K.linear_s);
+        if (!K.prescribed) {
+            theta = q[K.i_spin1];
+        } else {
+            theta = K.theta0 + K.omega * t;
+            lam = lam + K.r1 * theta;
+            lam_t = lam_t + K.r1 * K.omega;
+        }
+        theta = (Adder() << theta << K.offset).v;
+        lam -= te.first;
+        f = mesh_force(theta, lam, lam_t - te.second, m.law);
+        for (int i = 0; i < K.n_q; ++i) out[i] += -f * K.linear[i];
+        return;
+    }
+    double phi = q[K.i_carrier];
+    double c = std::cos(phi), s = std::sin(phi);
+    double big_p = (Adder() << dot(q, K.a_p) << K.pv).v;
+    double big_q = (Adder() << dot(q, K.a_q) << K.qv).v;
+    double k = K.spin_term;
+    lam = (Adder() << c * big_p << s * big_q << lam << phi * -k << K.rv).v;
+    double dlam_dphi = (Adder() << c * big_q << s * big_p * -1.0 << -k).v;
+    lam_t = (Adder() << c * dot(q_t, K.a_p) << s * dot(q_t, K.a_q) << dot(q_t, K.linear_s)
+                     << dlam_dphi * q_t[K.i_carrier]).v;
+    theta = (Adder() << q[K.i_spin1] << phi * -K.k1 << K.offset).v;
+    lam -= te.first;
+    f = mesh_force(theta, lam, lam_t - te.second, m.law);
+    // grad = linear + c a_p + s a_q + dlam_dphi e_carrier (expression_ops.combine)
+    StdVector grad(K.linear);
+    for (const auto& iv : K.a_p) grad[iv.first] += c * iv.second;
+    for (const auto& iv : K.a_q) grad[iv.first] += s * iv.second;
+    grad[K.i_carrier] += dlam_dphi * 1.0;
+    for (int i = 0; i < K.n_q; ++i) out[i] += -f * grad[i];
+}
+
+StdVector slot_force(int slot, double t, const StdVector& q, const StdVector& q_t) {
+    const Slot& S = slots[slot];
+    StdVector out(S.n_q, 0.0);
+    for (const Mesh& m : S.meshes) add_mesh_force(m, t, q, q_t, out);
+    return out;
+}
+
+template <int SLOT>
+StdVector force(const MainSystem&, double t, int, StdVector q, StdVector q_t) {
+    return slot_force(SLOT, t, q, q_t);
+}
+
+Sparse sparse_of(const StdVector& v) {
+    Sparse s;
+    for (int i = 0; i < static_cast<int>(v.size()); ++i)
+        if (v[i] != 0.0) s.emplace_back(i, v[i]);
+    return s;
+}
+
+void check_slot(int slot) {
+    if (slot < 0 || slot >= N_SLOTS)
+        throw std::out_of_range("slot = " + std::to_string(slot) + "; valid: 0 to " +
+                                std::to_string(N_SLOTS - 1));
+}
+
+// law: MeshForceLaw.kernel_args(); te: TransmissionError.kernel_args(); kin: a tuple of
+// (n_q, linear, i_spin1, offset, prescribed, theta0, omega, r1, i_carrier, k1, a_p, a_q,
+//  pv, qv, rv, spin_term) with dense vectors of length n_q
+using LawArgs = std::tuple<int, int, double, double, double, double, double, double, double,
+                           double, long, std::vector<long>, StdVector, long, std::vector<long>,
+                           long, double, StdVector, StdVector>;
+using TEArgs = std::tuple<int, double, double, double, StdVector, StdVector, double, long>;
+using KinArgs = std::tuple<int, StdVector, int, double, int, double, double, double, int,
+                           double, StdVector, StdVector, double, double, double, double>;
+
+Mesh make_mesh(const LawArgs& la, const TEArgs& ta, const KinArgs& ka) {
+    Mesh m;
+    Law& L = m.law;
+    std::tie(L.pairs_mode, L.instantaneous, L.b, L.c_mean, L.c_factor, L.pitch, L.period,
+             L.mirror, L.phi_hi, L.window, L.n_pairs, L.pair_kind, L.grid, L.n_phi,
+             L.cell_start, L.n_cells, L.cell_width, L.k_grid, L.s_grid) = la;
+    if (L.grid.size() != static_cast<size_t>(L.n_phi) || L.n_phi < 2 ||
+        L.k_grid.size() < static_cast<size_t>(L.n_phi) ||
+        L.s_grid.size() != L.k_grid.size() ||
+        L.cell_start.size() != static_cast<size_t>(L.n_cells) ||
+        L.pair_kind.size() != static_cast<size_t>(L.n_pairs))
+        throw std::invalid_argument("mesh law: inconsistent table sizes");
+    TE& T = m.te;
+    std::tie(T.mode, T.amplitude, T.omega, T.phase, T.tab_t, T.tab_e, T.period, T.n_tab) = ta;
+    if (T.mode != 0 && (T.n_tab < 1 || T.tab_t.size() != static_cast<size_t>(T.n_tab) ||
+                        T.tab_e.size() != T.tab_t.size()))
+        throw std::invalid_argument("transmission error: inconsistent table sizes");
+    Kinematics& K = m.kin;
+    StdVector a_p, a_q;
+    std::tie(K.n_q, K.linear, K.i_spin1, K.offset, K.prescribed, K.theta0, K.omega, K.r1,
+             K.i_carrier, K.k1, a_p, a_q, K.pv, K.qv, K.rv, K.spin_term) = ka;
+    if (K.linear.size() != static_cast<size_t>(K.n_q) ||
+        (K.i_carrier >= 0 && (a_p.size() != K.linear.size() || a_q.size() != K.linear.size())) ||
+        K.i_carrier >= K.n_q || K.i_spin1 >= K.n_q || (!K.prescribed && K.i_spin1 < 0))
+        throw std::invalid_argument("mesh kinematics: inconsistent coordinates");
+    K.linear_s = sparse_of(K.linear);
+    K.a_p = sparse_of(a_p);
+    K.a_q = sparse_of(a_q);
+    return m;
+}
+
+void configure(int slot, int n_q, const std::vector<std::tuple<LawArgs, TEArgs, KinArgs>>& ms) {
+    check_slot(slot);
+    std::vector<Mesh> meshes;
+    for (const auto& item : ms) {
+        meshes.push_back(make_mesh(std::get<0>(item), std::get<1>(item), std::get<2>(item)));
+        if (meshes.back().kin.n_q != n_q)
+            throw std::invalid_argument("mesh kinematics over another coordinate count");
+    }
+    slots[slot].meshes = std::move(meshes);
+    slots[slot].n_q = n_q;
+    slots[slot].used = true;
+}
+
+void release(int slot) {
+    check_slot(slot);
+    slots[slot] = Slot();
+}
+
+StdVector evaluate(int slot, double t, const StdVector& q, const StdVector& q_t) {
+    check_slot(slot);
+    const Slot& S = slots[slot];
+    if (!S.used) throw std::invalid_argument("slot " + std::to_string(slot) + " is not configured");
+    if (q.size() != static_cast<size_t>(S.n_q) || q_t.size() != q.size())
+        throw std::invalid_argument("q, q_t: need " + std::to_string(S.n_q) + " entries");
+    return slot_force(slot, t, q, q_t);
+}
+
+bool shares_exudyn_internals() {
+    for (const auto& kv : py::detail::get_internals().registered_types_py) {
+        if (std::string(kv.first->tp_name).find("MainSystem") != std::string::npos) return true;
+    }
+    return false;
+}
+
+// Diagnostics: count the Python allocations (object and raw-memory domains) between start and
+// stop. A Python call from C++ allocates (argument lists, floats); a direct call does not, so
+// a solve with a native force function must leave this count near zero.
+PyMemAllocatorEx old_obj, old_mem;
+long n_python_allocations = 0;
+bool counting = false;
+
+void* count_malloc(void* ctx, size_t n) {
+    ++n_python_allocations;
+    auto* old = static_cast<PyMemAllocatorEx*>(ctx);
+    return old->malloc(old->ctx, n);
+}
+void* count_calloc(void* ctx, size_t k, size_t n) {
+    ++n_python_allocations;
+    auto* old = static_cast<PyMemAllocatorEx*>(ctx);
+    return old->calloc(old->ctx, k, n);
+}
+void* count_realloc(void* ctx, void* p, size_t n) {
+    ++n_python_allocations;
+    auto* old = static_cast<PyMemAllocatorEx*>(ctx);
+    return old->realloc(old->ctx, p, n);
+}
+void count_free(void* ctx, void* p) {
+    auto* old = static_cast<PyMemAllocatorEx*>(ctx);
+    old->free(old->ctx, p);
+}
+
+void start_counting() {
+    if (counting) return;
+    PyMem_GetAllocator(PYMEM_DOMAIN_OBJ, &old_obj);
+    PyMem_GetAllocator(PYMEM_DOMAIN_MEM, &old_mem);
+    PyMemAllocatorEx obj = {&old_obj, count_malloc, count_calloc, count_realloc, count_free};
+    PyMemAllocatorEx mem = {&old_mem, count_malloc, count_calloc, count_realloc, count_free};
+    n_python_allocations = 0;
+    PyMem_SetAllocator(PYMEM_DOMAIN_OBJ, &obj);
+    PyMem_SetAllocator(PYMEM_DOMAIN_MEM, &mem);
+    counting = true;
+}
+
+long stop_counting() {
+    if (counting) {
+        PyMem_SetAllocator(PYMEM_DOMAIN_OBJ, &old_obj);
+        PyMem_SetAllocator(PYMEM_DOMAIN_MEM, &old_mem);
+        counting = false;
+    }
+    return n_python_allocations;
+}
+
+template <int... I>
+void def_slots(py::module_& m, std::integer_sequence<int, I...>) {
+    (m.def(("force_" + std::to_string(I)).c_str(), &force<I>), ...);
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_native_mesh, m) {
+    m.doc() = "Gear-mesh generalized forces in C++ for Exudyn forceUserFunctions";
+    m.attr("N_SLOTS") = N_SLOTS;
+    m.attr("INTERNALS_ID") = PYBIND11_INTERNALS_ID;
+    m.def("configure", &configure, py::arg("slot"), py::arg("n_q"), py::arg("meshes"));
+    m.def("release", &release, py::arg("slot"));
+    m.def("evaluate", &evaluate, py::arg("slot"), py::arg("t"), py::arg("q"), py::arg("q_t"));
+    m.def("shares_exudyn_internals", &shares_exudyn_internals);
+    m.def("start_counting_python_allocations", &start_counting);
+    m.def("stop_counting_python_allocations", &stop_counting);
+    def_slots(m, std::make_integer_sequence<int, N_SLOTS>{});
+}

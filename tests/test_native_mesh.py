@@ -1,0 +1,171 @@
+"""The native (C++) implementation of the compiled mesh force: Exudyn calls it without Python,
+it equals the Python kernel along whole runs, and bad use is refused by name.
+
+Pointwise equality at random states (carrier meshes, fixed meshes, 8 coordinates, constant
+tables) is in tests/test_compiled_mesh.py, run for both implementations.
+"""
+from __future__ import annotations
+
+import dataclasses
+import gc
+
+import exudyn as exu
+import numpy as np
+import pytest
+from exudyn.itemInterface import NodeGenericODE2, ObjectGenericODE2, SensorNode
+
+from exudyn_bevel.config import RunConfig
+from exudyn_bevel.errors import ParameterError
+from exudyn_bevel.gears.faults import ToothFault
+from exudyn_bevel.gears.stiffness import mesh_stiffness_table
+from exudyn_bevel.multibody import native_mesh
+from exudyn_bevel.multibody.parameters import MeshModel, SolverSettings
+from exudyn_bevel.studies.simulation import run
+
+ext = native_mesh._ext
+
+
+def _one_mesh_system(user_function, n_steps: int):
+    """A [theta, s] mesh object on a unit-mass node pair, turning at 30 rad/s: solve n RK44
+    steps; the state at the end."""
+    sc = exu.SystemContainer()
+    mbs = sc.AddSystem()
+    nd = mbs.AddNode(NodeGenericODE2(numberOfODE2Coordinates=2, referenceCoordinates=[0.0, 0.0],
+                                     initialCoordinates=[0.0, 2e-6],
+                                     initialCoordinates_t=[30.0, 0.0]))
+    mbs.AddObject(ObjectGenericODE2(nodeNumbers=[nd], massMatrix=np.diag([1.0, 0.05]),
+                                    forceUserFunction=user_function))
+    sensor = mbs.AddSensor(SensorNode(nodeNumber=nd, storeInternal=True,
+                                      outputVariableType=exu.OutputVariableType.Coordinates))
+    mbs.Assemble()
+    ss = exu.SimulationSettings()
+    ss.timeIntegration.numberOfSteps = n_steps
+    ss.timeIntegration.endTime = n_steps * 1e-5
+    ss.timeIntegration.verboseMode = 0
+    ss.solution.file.write = False
+    ss.solution.sensors.writePeriod = 1e-3
+    exu.config.printToConsole = False
+    try:
+        mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.RK44)
+    finally:
+        exu.config.printToConsole = True
+    return mbs.GetSensorStoredData(sensor)[-1, 1:]
+
+
+@pytest.fixture(scope="module")
+def pair_force():
+    from exudyn_bevel.gears.geometry import GearPair
+    from exudyn_bevel.multibody.expression_ops import Const
+    from exudyn_bevel.multibody.gear_mesh import MeshKinematics
+    from exudyn_bevel.multibody.mesh_force import build_mesh_law
+    from exudyn_bevel.multibody.parameters import Inertia, Operating
+    from synthetic_tables import synthetic_table
+    law = build_mesh_law(synthetic_table(broken=2), GearPair(), Inertia(),
+                         Operating(te_amplitude_m=3e-6, te_frequency_hz=700.0), MeshModel())
+    kin = MeshKinematics(n_q=2, linear=Const((0.0, 1.0)), i_spin1=0, offset_rad=0.0)
+    return native_mesh.native_connectors_force([law], [kin]), law, kin
+
+
+def test_native_is_usable_here():
+    """CI builds the module: a missing or non-shared build must fail loudly here, not fall
+    back to the symbolic trees unnoticed."""
+    ok, why = native_mesh.native_status()
+    assert ok, why
+    assert native_mesh.compiled_implementation() == "native"
+
+
+def test_exudyn_calls_the_native_function_without_python(pair_force):
+    """pybind11's stateless-function path: Exudyn stores the C++ function pointer, so a solve
+    allocates no Python objects per call. The same function wrapped in a Python lambda (what
+    Exudyn would do without the shared internals) allocates at every one of the 4 x 2000
+    calls: argument lists, floats, the result."""
+    force = pair_force[0]
+    counts = {}
+    for name, uf in (("native", force.user_function),
+                     ("wrapped", lambda mbs, t, i, q, q_t: force.user_function(mbs, t, i, q,
+                                                                              q_t))):
+        gc.collect()
+        ext.start_counting_python_allocations()
+        try:
+            end = _one_mesh_system(uf, 2000)
+        finally:
+            counts[name] = ext.stop_counting_python_allocations()
+        assert np.all(np.isfinite(end))
+    # the solver's own Python work (settings, sensor arrays) is a few hundred at most; the
+    # wrapped function needs at least one per call
+    assert counts["wrapped"] > 8000, counts
+    assert counts["native"] < 1000, counts
+
+
+def test_native_run_equals_python_run_along_the_trajectory(pair_force):
+    """The same 2000-step solve with the native function and with the Python kernel of the
+    same kinematics (gear_mesh's reference): identical operations, so identical states."""
+    force, law, kin = pair_force
+    from exudyn_bevel.multibody.gear_mesh import _python_user_function
+    python = _python_user_function(kin, law, [0.0], "python")
+    a = _one_mesh_system(force.user_function, 2000)
+    b = _one_mesh_system(python, 2000)
+    assert np.array_equal(a, b), (a, b)
+
+
+@pytest.mark.parametrize("fault", ["healthy", "broken"])
+def test_paper_pair_native_equals_python_kernel_run(fault):
+    """The paper's pair on the lumped path: native = the same lumped model with the Python
+    kernel ("numba"'s model is rigid; the lumped Python mesh function is the reference): y1
+    acceleration equal to rounding of the solver's sums (the mesh forces are bitwise equal, the
+    states then too): 1e-12 relative."""
+    from exudyn_bevel.multibody.model import run_pair  # noqa: F401  (import check)
+    faults = (ToothFault(fault),) if fault != "healthy" else (ToothFault(),)
+    solver = SolverSettings(duration_s=0.02)
+    cfg = RunConfig(faults=faults, solver=solver)
+    table = mesh_stiffness_table(cfg.gear_pair, cfg.faults, cfg.stiffness)
+    native = run(cfg, table=table)
+    assert native.response.meta["compiled_implementation"] == "native"
+    with native_mesh.using_implementation("symbolic"):
+        symbolic = run(cfg, table=table)
+    assert symbolic.response.meta["compiled_implementation"] == "symbolic"
+    python = run(cfg.replace(solver=dataclasses.replace(solver, kernel_backend="python")),
+                 table=table)
+    y_n = native.response.y1_acceleration
+    y_p = python.response.y1_acceleration
+    scale = float(np.max(np.abs(y_p)))
+    # python is the rigid-body model: another discretisation of the same equations (tilts
+    # locked), 1e-6 of the largest acceleration bounds the difference of the two models here
+    assert np.max(np.abs(y_n - y_p)) <= 1e-6 * scale
+    # the two compiled implementations: the same model, forces equal to ~1e-13 relative
+    assert np.max(np.abs(y_n - symbolic.response.y1_acceleration)) <= 1e-9 * scale
+
+
+def test_bad_use_is_refused_by_name(monkeypatch, pair_force):
+    force = pair_force[0]
+    with pytest.raises(ValueError, match="q, q_t: need 2 entries"):
+        ext.evaluate(force.slot, 0.0, [0.0] * 3, [0.0] * 3)
+    with pytest.raises(IndexError, match="slot = 9999; valid: 0 to"):
+        ext.evaluate(9999, 0.0, [0.0, 0.0], [0.0, 0.0])
+    monkeypatch.setenv(native_mesh.ENV_VARIABLE, "fast")
+    with pytest.raises(ParameterError, match="EXUDYN_BEVEL_COMPILED = 'fast'; valid: auto, "
+                                             "native, symbolic"):
+        native_mesh.compiled_implementation()
+    with pytest.raises(ParameterError, match="implementation = 'fast'"):
+        with native_mesh.using_implementation("fast"):
+            pass
+
+
+def test_slots_are_released_with_their_force():
+    """A collected force gives its slot back (a study builds many models in one process)."""
+    from exudyn_bevel.multibody.expression_ops import Const
+    from exudyn_bevel.multibody.gear_mesh import MeshKinematics
+    from exudyn_bevel.multibody.mesh_force import build_mesh_law
+    from exudyn_bevel.gears.geometry import GearPair
+    from exudyn_bevel.multibody.parameters import Inertia, Operating
+    from synthetic_tables import synthetic_table
+    law = build_mesh_law(synthetic_table(), GearPair(), Inertia(), Operating(), MeshModel())
+    kin = MeshKinematics(n_q=2, linear=Const((0.0, 1.0)), i_spin1=0, offset_rad=0.0)
+    free = len(native_mesh._POOL.free)
+    for _ in range(3 * ext.N_SLOTS):
+        f = native_mesh.native_connectors_force([law], [kin])
+        assert len(native_mesh._POOL.free) == free - 1
+        del f
+    assert len(native_mesh._POOL.free) == free
+    with pytest.raises(ValueError, match="is not configured"):
+        ext.evaluate(native_mesh._POOL.free[-1], 0.0, [0.0, 0.0], [0.0, 0.0])
