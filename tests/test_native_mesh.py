@@ -169,3 +169,28 @@ def test_slots_are_released_with_their_force():
     assert len(native_mesh._POOL.free) == free
     with pytest.raises(ValueError, match="is not configured"):
         ext.evaluate(native_mesh._POOL.free[-1], 0.0, [0.0, 0.0], [0.0, 0.0])
+
+
+@pytest.mark.parametrize("contact", ["pairs", "paper"])
+def test_native_force_series_equals_the_python_loop(contact):
+    """The output sampling's force and stiffness at 20,000 random states (angles over many
+    periods, both flanks and the gap, non-finite states): the Python kernel's loop to the bit,
+    NaN exactly where a state is not finite."""
+    from exudyn_bevel.gears.geometry import GearPair
+    from exudyn_bevel.multibody.mesh_force import build_mesh_law, mesh_force_series
+    from exudyn_bevel.multibody.parameters import Inertia, Operating
+    from synthetic_tables import synthetic_table
+    law = build_mesh_law(synthetic_table(broken=2), GearPair(), Inertia(), Operating(),
+                         MeshModel(contact=contact, damping_mode="instantaneous"))
+    rng = np.random.default_rng(11)
+    n = 20000
+    th = rng.uniform(-50.0, 50.0, n)
+    lam = rng.uniform(-30e-6, 30e-6, n)
+    lam_dot = rng.normal(0.0, 1e-2, n)
+    th[5], lam[7], lam_dot[9] = np.nan, np.inf, -np.inf
+    f_py, k_py = mesh_force_series(law, th, lam, lam_dot, compiled=False)
+    f_c, k_c = native_mesh.native_force_series(law, th, lam, lam_dot)
+    assert np.count_nonzero(f_py > 0) > 1000 and np.count_nonzero(f_py < 0) > 1000
+    assert np.array_equal(f_c, f_py, equal_nan=True) and np.array_equal(k_c, k_py,
+                                                                          equal_nan=True)
+    assert np.isnan(f_c[[5, 7, 9]]).all() and np.isfinite(np.delete(f_c, [5, 7, 9])).all()

@@ -16,6 +16,7 @@
 // A plain function pointer carries no state, so the module holds N_SLOTS slots and exports
 // one function per slot (force_0 ... force_{N_SLOTS-1}); Python configures a slot with the
 // laws and kinematics of one object and hands Exudyn that slot's function.
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
@@ -120,11 +121,16 @@ double lookup(double phi, long kind, const Law& L, const StdVector& values) {
     return v0 + (phi - x0) / (grid[i + 1] - x0) * (v1 - v0);
 }
 
-// mesh_force_kernel: the force F along the line of action
-double mesh_force(double theta1, double lam, double lam_dot, const Law& L) {
+// mesh_force_kernel: the force F along the line of action; *stiffness the acting stiffness
+// (k_m in the paper's law, the touching pairs' sum with tooth-pair contact)
+double mesh_force(double theta1, double lam, double lam_dot, const Law& L,
+                  double* stiffness = nullptr) {
     // a non-finite angle has no pair (the Python kernel raises on it): NaN, so that the runner
     // stops on a non-finite state and says so
-    if (!std::isfinite(theta1)) return std::numeric_limits<double>::quiet_NaN();
+    if (!std::isfinite(theta1)) {
+        if (stiffness) *stiffness = std::numeric_limits<double>::quiet_NaN();
+        return std::numeric_limits<double>::quiet_NaN();
+    }
     const double lo = L.grid[0];
     const double th = py_mod(theta1, L.period);
     if (L.pairs_mode == 0) {
@@ -140,6 +146,7 @@ double mesh_force(double theta1, double lam, double lam_dot, const Law& L) {
             }
         }
         double c = L.instantaneous ? L.c_factor * std::sqrt(k_m) : L.c_mean;
+        if (stiffness) *stiffness = k_m;
         if (lam > L.b) return k_m * (lam - L.b) + c * lam_dot;
         if (lam < -L.b) return k_m * (lam + L.b) + c * lam_dot;
         return c * lam_dot;
@@ -181,6 +188,7 @@ double mesh_force(double theta1, double lam, double lam_dot, const Law& L) {
         double c = L.instantaneous ? L.c_factor * std::sqrt(k_c) : L.c_mean;
         force += c * lam_dot;
     }
+    if (stiffness) *stiffness = k_c;
     return force;
 }
 
@@ -306,9 +314,8 @@ using TEArgs = std::tuple<int, double, double, double, StdVector, StdVector, dou
 using KinArgs = std::tuple<int, StdVector, int, double, int, double, double, double, int,
                            double, StdVector, StdVector, double, double, double, double>;
 
-Mesh make_mesh(const LawArgs& la, const TEArgs& ta, const KinArgs& ka) {
-    Mesh m;
-    Law& L = m.law;
+Law make_law(const LawArgs& la) {
+    Law L;
     std::tie(L.pairs_mode, L.instantaneous, L.b, L.c_mean, L.c_factor, L.pitch, L.period,
              L.mirror, L.phi_hi, L.window, L.n_pairs, L.pair_kind, L.grid, L.n_phi,
              L.cell_start, L.n_cells, L.cell_width, L.k_grid, L.s_grid) = la;
@@ -318,6 +325,12 @@ Mesh make_mesh(const LawArgs& la, const TEArgs& ta, const KinArgs& ka) {
         L.cell_start.size() != static_cast<size_t>(L.n_cells) ||
         L.pair_kind.size() != static_cast<size_t>(L.n_pairs))
         throw std::invalid_argument("mesh law: inconsistent table sizes");
+    return L;
+}
+
+Mesh make_mesh(const LawArgs& la, const TEArgs& ta, const KinArgs& ka) {
+    Mesh m;
+    m.law = make_law(la);
     TE& T = m.te;
     std::tie(T.mode, T.amplitude, T.omega, T.phase, T.tab_t, T.tab_e, T.period, T.n_tab) = ta;
     if (T.mode != 0 && (T.n_tab < 1 || T.tab_t.size() != static_cast<size_t>(T.n_tab) ||
@@ -362,6 +375,27 @@ StdVector evaluate(int slot, double t, const StdVector& q, const StdVector& q_t)
     if (q.size() != static_cast<size_t>(S.n_q) || q_t.size() != q.size())
         throw std::invalid_argument("q, q_t: need " + std::to_string(S.n_q) + " entries");
     return slot_force(slot, t, q, q_t);
+}
+
+// mesh_force_series: force and stiffness at many states, NaN where a state is not finite
+using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+std::pair<Array, Array> force_series(const LawArgs& la, Array theta, Array lam, Array lam_dot) {
+    const Law L = make_law(la);
+    const py::ssize_t n = theta.size();
+    if (lam.size() != n || lam_dot.size() != n)
+        throw std::invalid_argument("theta, lam, lam_dot: need arrays of one length");
+    Array force(n), stiff(n);
+    const double *th = theta.data(), *la_ = lam.data(), *ld = lam_dot.data();
+    double *f = force.mutable_data(), *k = stiff.mutable_data();
+    for (py::ssize_t i = 0; i < n; ++i) {
+        if (std::isfinite(th[i]) && std::isfinite(la_[i]) && std::isfinite(ld[i])) {
+            f[i] = mesh_force(th[i], la_[i], ld[i], L, &k[i]);
+        } else {
+            f[i] = k[i] = std::numeric_limits<double>::quiet_NaN();
+        }
+    }
+    return {force, stiff};
 }
 
 bool shares_exudyn_internals() {
@@ -433,6 +467,8 @@ PYBIND11_MODULE(_native_mesh, m) {
     m.def("configure", &configure, py::arg("slot"), py::arg("n_q"), py::arg("meshes"));
     m.def("release", &release, py::arg("slot"));
     m.def("evaluate", &evaluate, py::arg("slot"), py::arg("t"), py::arg("q"), py::arg("q_t"));
+    m.def("force_series", &force_series, py::arg("law"), py::arg("theta"), py::arg("lam"),
+          py::arg("lam_dot"));
     m.def("shares_exudyn_internals", &shares_exudyn_internals);
     m.def("start_counting_python_allocations", &start_counting);
     m.def("stop_counting_python_allocations", &stop_counting);

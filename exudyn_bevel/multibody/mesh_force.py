@@ -390,13 +390,18 @@ def mesh_force_series(law: "MeshForceLaw", theta1_rad: np.ndarray, lam_m: np.nda
                       lam_dot_m_per_s: np.ndarray, compiled: bool = False
                       ) -> tuple[np.ndarray, np.ndarray]:
     """Force and acting stiffness of :func:`mesh_force_kernel` at many states (output
-    sampling); NaN where a state is not finite. ``compiled`` runs the loop with numba (the same
+    sampling); NaN where a state is not finite. ``compiled`` runs the loop in the native C++
+    module (the same operations; nothing to load) where it is built, else with numba (the same
     kernel compiled; ~0.5 s to load from numba's disk cache once per process, 1.5-3.5 s to
-    compile the first time), else plain Python."""
+    compile the first time); otherwise plain Python."""
     th = np.ascontiguousarray(theta1_rad, dtype=float)
     la = np.ascontiguousarray(lam_m, dtype=float)
     ld = np.ascontiguousarray(lam_dot_m_per_s, dtype=float)
     if compiled:
+        from exudyn_bevel.multibody.native_mesh import native_force_series
+        native = native_force_series(law, th, la, ld)
+        if native is not None:
+            return native
         try:
             return _compiled_series()(th, la, ld, *law.kernel_args(as_arrays=True))
         except ImportError:

@@ -40,7 +40,7 @@ except ImportError as err:  # not built (no compiler at install time, or not Lin
 
 __all__ = ["NativeMeshForce", "native_status", "native_available", "compiled_implementation",
            "native_connectors_force", "compiled_connectors_force", "IMPLEMENTATIONS",
-           "ENV_VARIABLE", "using_implementation"]
+           "ENV_VARIABLE", "using_implementation", "native_force_series"]
 
 #: environment variable that chooses the compiled path's implementation
 ENV_VARIABLE = "EXUDYN_BEVEL_COMPILED"
@@ -174,6 +174,16 @@ def native_connectors_force(laws: list[MeshForceLaw], kinematics: list[Any]) -> 
                           n_q=n_q)
     out._finalizer = weakref.finalize(out, _POOL.give_back, slot)
     return out
+
+
+def native_force_series(law: MeshForceLaw, theta1_rad, lam_m, lam_dot_m_per_s
+                        ) -> tuple[Any, Any] | None:
+    """(force N, stiffness N/m) of the law at many states in C++ (NaN where a state is not
+    finite), or None when the module is not built; called from Python, so it does not need
+    the shared internals. The arrays are float64 of one length."""
+    if _ext is None:
+        return None
+    return _ext.force_series(law.kernel_args(), theta1_rad, lam_m, lam_dot_m_per_s)
 
 
 def compiled_connectors_force(mbs: exu.MainSystem, laws: list[MeshForceLaw],

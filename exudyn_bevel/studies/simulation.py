@@ -659,7 +659,9 @@ def _simulate_into(cfg: RunConfig, table: MeshStiffnessTable, out: Path,
     write_windows_csv(table, out / "windows.csv")
     bar = ProgressBar(f"simulate {cfg.faults[0].describe()}", quiet=args.quiet)
     try:
-        result = run(cfg, progress=bar, table=table)
+        # no bar, no progress callback: it would install a Python post-step function, one
+        # call per solver step (a third of a compiled solve)
+        result = run(cfg, progress=bar if bar.active else None, table=table)
     except SolverFailure as exc:
         params = run_parameters(cfg, table, exc.partial)
         params.update({"failed": True, "error": str(exc), "time_reached_s": exc.time_reached_s,
