@@ -1,6 +1,6 @@
-"""Build of the optional C++ mesh-force module (everything else is in setup.cfg).
+"""Build of the optional C++ force module (everything else is in setup.cfg).
 
-``exudyn_bevel.multibody._native_mesh`` is handed to Exudyn as a plain C++ function pointer,
+``exudyn_bevel.multibody._native`` is handed to Exudyn as a plain C++ function pointer,
 which works only when it shares pybind11's internals with Exudyn's own module: the same
 pybind11 internals version (pybind11 2.13.6, pinned in pyproject.toml) and the same
 compiler / library / ABI tag. Exudyn 1.13.6's Linux wheels carry
@@ -22,8 +22,8 @@ abi = os.environ.get("EXUDYN_BEVEL_PYBIND11_ABI", "_cxxabi1019")
 ext_modules = []
 if pybind11 is not None and sys.platform.startswith("linux"):
     ext_modules.append(Extension(
-        "exudyn_bevel.multibody._native_mesh",
-        ["exudyn_bevel/multibody/_native_mesh.cpp"],
+        "exudyn_bevel.multibody._native",
+        ["exudyn_bevel/multibody/_native.cpp"],
         include_dirs=[pybind11.get_include()],
         language="c++",
         define_macros=[("PYBIND11_BUILD_ABI", f'"{abi}"')],

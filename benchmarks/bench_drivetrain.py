@@ -10,7 +10,7 @@ One process. Paths (``run_drivetrain(backend=...)``, RK44 at the config's step):
 * ``numba``: the same with the mesh force law compiled by numba (still a Python call each);
 * ``compiled``: every mesh (bevel, sun-planet, ring-planet), the planet bearings, the drive and
   the load without Python in a step: the meshes in C++ (``native``) or as Exudyn symbolic
-  functions (``symbolic``), :mod:`exudyn_bevel.multibody.native_mesh`; the rest symbolic;
+  functions (``symbolic``), :mod:`exudyn_bevel.multibody.compiled`;
 * ``structure only``: the compiled model with every force function switched off (not a valid
   model, run from the rigid start): the cost of the bodies, shafts, supports, constraints,
   sensors and the solver itself, i.e. what the force functions are measured against.
@@ -39,7 +39,7 @@ from exudyn.itemInterface import SensorNode
 from exudyn_bevel.config import load_toml
 from exudyn_bevel.multibody.drivetrain import add_drivetrain, nominal_speeds
 from exudyn_bevel.multibody.model import solver_steps
-from exudyn_bevel.multibody.native_mesh import using_implementation
+from exudyn_bevel.multibody.compiled import using_implementation
 from exudyn_bevel.multibody.parameters import SolverSettings
 from exudyn_bevel.studies import drivetrain as sd
 

@@ -12,7 +12,7 @@ the runner's step for each ``--step-s``, default the default ``SolverSettings.st
 * ``compiled`` (default): lumped gears with the mesh deflection as a coordinate and the law
   without Python in a step, in its two implementations: ``native`` (C++, the default where it
   is built) and ``symbolic`` (one Exudyn symbolic expression tree), chosen per row with
-  ``EXUDYN_BEVEL_COMPILED`` (:mod:`exudyn_bevel.multibody.native_mesh`);
+  ``EXUDYN_BEVEL_COMPILED`` (:mod:`exudyn_bevel.multibody.compiled`);
 * ``floor``: the compiled numba RK4 of the same equations (reference integrator, h = 1e-5 s,
   no event location): what a step costs without Exudyn.
 
@@ -47,7 +47,7 @@ from exudyn_bevel.gears.faults import ToothFault
 from exudyn_bevel.gears.stiffness import mesh_stiffness_table
 from exudyn_bevel.multibody import reference
 from exudyn_bevel.multibody.model import solver_steps
-from exudyn_bevel.multibody.native_mesh import compiled_implementation, using_implementation
+from exudyn_bevel.multibody.compiled import compiled_implementation, using_implementation
 from exudyn_bevel.multibody.parameters import MeshModel, SolverSettings
 from exudyn_bevel.studies.simulation import run
 

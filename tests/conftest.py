@@ -1,7 +1,7 @@
 """Shared fixtures."""
 import pytest
 
-from exudyn_bevel.multibody.native_mesh import ENV_VARIABLE
+from exudyn_bevel.multibody.compiled import ENV_VARIABLE
 
 
 @pytest.fixture(params=["native", "symbolic"])

@@ -115,6 +115,31 @@ def test_compiled_carrier_mesh_equals_python_pointwise(kind, contact, broken, da
     _assert_equal(implementation, worst, scale)
 
 
+def _fixed_states(rng, gradient, i_spin: int, n: int):
+    """n random (t, q, q') of a fixed-frame mesh: gear 1's spin ``i_spin`` over many pitches,
+    lambda within +-150 um (through the last coordinate), 0.1 mm translations."""
+    states = []
+    m = gradient.size
+    for _ in range(n):
+        q = list(rng.normal(0.0, 1e-4, m))
+        q[i_spin] = rng.uniform(-30.0, 30.0)
+        q[-1] = (rng.uniform(-150e-6, 150e-6) - float(np.dot(gradient[:-1], q[:-1]))) \
+            / gradient[-1]
+        states.append((float(rng.uniform(0.0, 1.0)), q, list(rng.normal(0.0, 1e-2, m))))
+    return states
+
+
+def _compare(items, mbs, states, implementation):
+    """The compiled function against the Python reference of the same mesh at ``states``."""
+    worst = scale = 0.0
+    for t, q, q_t in states:
+        expected = np.array(items.reference_function(mbs, t, 0, q, q_t))
+        got = np.array(items.symbolic.evaluate(mbs, t, q, q_t))
+        worst = max(worst, float(np.max(np.abs(got - expected))))
+        scale = max(scale, float(np.max(np.abs(expected))))
+    _assert_equal(implementation, worst, scale)
+
+
 def _assert_equal(implementation, worst, scale):
     """native: the Python kernel's operations in its order (no fused multiply-add): equal to
     the bit. symbolic: the same formulas in another evaluation order, the table angle wrapped by
@@ -139,19 +164,7 @@ def test_compiled_fixed_spur_mesh_equals_python_and_eight_coordinates(implementa
     items = add_gear_mesh(mbs, g1, g2, law, kind="spur", pressure_angle_rad=ALPHA,
                           pitch_radius1_m=0.03, backend="compiled")
     rng = np.random.default_rng(3)
-    c2 = items.gradient[5]
-    worst = scale = 0.0
-    for _ in range(1000):
-        q = list(rng.normal(0.0, 1e-4, 6))
-        q[2] = rng.uniform(-30.0, 30.0)
-        q[5] = (rng.uniform(-150e-6, 150e-6) - float(np.dot(items.gradient[:5], q[:5]))) / c2
-        q_t = list(rng.normal(0.0, 1e-2, 6))
-        t = float(rng.uniform(0.0, 1.0))
-        expected = np.array(items.reference_function(mbs, t, 0, q, q_t))
-        got = np.array(items.symbolic.evaluate(mbs, t, q, q_t))
-        worst = max(worst, float(np.max(np.abs(got - expected))))
-        scale = max(scale, float(np.max(np.abs(expected))))
-    _assert_equal(implementation, worst, scale)
+    _compare(items, mbs, _fixed_states(rng, items.gradient, 2, 1000), implementation)
     c, d = _node(mbs, 4), _node(mbs, 4)
     g3 = GearBody(spin=(c, 3), axis=Z, centre_m=[0, 0, 0], teeth=18,
                   translation=((c, 0), (c, 1), (c, 2)))
@@ -165,18 +178,7 @@ def test_compiled_fixed_spur_mesh_equals_python_and_eight_coordinates(implementa
     items = add_gear_mesh(mbs, g3, g4, law, kind="spur", pressure_angle_rad=ALPHA,
                           pitch_radius1_m=0.03, backend="compiled")
     assert len(items.coordinates) == 8
-    worst = scale = 0.0
-    for _ in range(300):
-        q = list(rng.normal(0.0, 1e-4, 8))
-        q[3] = rng.uniform(-30.0, 30.0)
-        q[7] = (rng.uniform(-150e-6, 150e-6) - float(np.dot(items.gradient[:7], q[:7]))) \
-            / items.gradient[7]
-        q_t = list(rng.normal(0.0, 1e-2, 8))
-        expected = np.array(items.reference_function(mbs, 0.2, 0, q, q_t))
-        got = np.array(items.symbolic.evaluate(mbs, 0.2, q, q_t))
-        worst = max(worst, float(np.max(np.abs(got - expected))))
-        scale = max(scale, float(np.max(np.abs(expected))))
-    _assert_equal(implementation, worst, scale)
+    _compare(items, mbs, _fixed_states(rng, items.gradient, 3, 300), implementation)
 
 
 @pytest.mark.parametrize("backlash_um", [0.0, 12.0])
@@ -193,20 +195,17 @@ def test_compiled_constant_table_law_equals_python(backlash_um, implementation):
     items = _mesh("internal", law, "compiled", mbs)
     assert items.symbolic.n_leaves == (1 if implementation == "symbolic" else 0)
     rng = np.random.default_rng(5)
-    worst = scale = 0.0
+    states = []
     for _ in range(500):
         q = list(rng.normal(0.0, 2e-5, 7))
         q[2], q[5], q[6] = rng.uniform(-500.0, 500.0, 3)     # far beyond any wrap range
-        q_t = list(rng.normal(0.0, 1e-2, 7))
-        expected = np.array(items.reference_function(mbs, 0.3, 0, q, q_t))
-        got = np.array(items.symbolic.evaluate(mbs, 0.3, q, q_t))
-        worst = max(worst, float(np.max(np.abs(got - expected))))
-        scale = max(scale, float(np.max(np.abs(expected))))
-    _assert_equal(implementation, worst, scale)
+        states.append((0.3, q, list(rng.normal(0.0, 1e-2, 7))))
+    _compare(items, mbs, states, implementation)
 
 
 @pytest.mark.parametrize("pin_error_m", [0.0, 2e-5])
-def test_planet_bearing_split_is_minus_the_potential_gradient_and_compiles(pin_error_m):
+def test_planet_bearing_split_is_minus_the_potential_gradient_and_compiles(pin_error_m,
+                                                                         implementation):
     """Planet bearing = constant stiffness (k du^2/2) + the rotating-pin function: their sum
     is -dV/dq of V = k |du - (R(phi) p0 - c0)|^2 / 2 (c0 the nominal centre, p0 = c0 + e the
     pin with a tangential position error e; central differences of V, written here), and the
@@ -242,8 +241,11 @@ def test_planet_bearing_split_is_minus_the_potential_gradient_and_compiles(pin_e
         # central differences: truncation ~h^2 V''' and rounding ~eps V / h (V ~ k pin0^2)
         np.testing.assert_allclose(total, -grad, rtol=0, atol=1e-6 * k * 0.06)
         got = np.array(sym.evaluate(mbs, 0.0, list(q), [0.0] * 6))
-        np.testing.assert_allclose(got, py_uf(mbs, 0.0, 0, list(q), [0.0] * 6), rtol=0,
-                                   atol=1e-9 * k * 0.06)
+        expected = np.array(py_uf(mbs, 0.0, 0, list(q), [0.0] * 6))
+        if implementation == "native":      # the float operations replayed
+            assert np.array_equal(got, expected)
+        else:
+            np.testing.assert_allclose(got, expected, rtol=0, atol=1e-9 * k * 0.06)
 
 
 def test_compiled_drivetrain_follows_the_python_one(implementation):

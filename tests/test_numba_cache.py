@@ -1,5 +1,5 @@
 """numba's disk cache serves a second process: neither the reference integrator's kernel nor
-the sampled mesh-force loop is compiled again (a miss costs 1.5 s to 20 s per process)."""
+the sampled mesh-force loop (the fallback of the native one) is compiled again (a miss costs 1.5 s to 20 s per process)."""
 from __future__ import annotations
 
 import json
@@ -29,7 +29,8 @@ reference.simulate(model, dataclasses.replace(cfg.solver, solver="reference",
                                               duration_s=1e-3), locate_events=False)
 law = mesh_force.build_mesh_law(table, cfg.gear_pair, cfg.inertia, cfg.operating, cfg.mesh)
 x = np.linspace(0.0, 1.0, 10)
-mesh_force.mesh_force_series(law, x, 1e-5 * x, x, compiled=True)
+# the numba loop itself (mesh_force_series takes the native one where it is built)
+mesh_force._compiled_series()(x, 1e-5 * x, x, *law.kernel_args(as_arrays=True))
 out = {}
 for name, fn in (("reference", reference._k_rk4), ("series", mesh_force._compiled_series())):
     out[name] = [sum(fn.stats.cache_hits.values()), sum(fn.stats.cache_misses.values())]

@@ -247,11 +247,12 @@ def test_planar_classification_is_unchanged_by_the_3d_block():
 
 
 # ---- forces exact in the carrier angle ----------------------------------------------------
-def test_out_of_plane_forces_are_minus_the_potential_gradient_and_compile():
+def test_out_of_plane_forces_are_minus_the_potential_gradient_and_compile(implementation):
     """Pin axial spring and mesh tilting spring: Q = -dV/dq with V written here (p = R(phi)
     p0, t = R(phi) t0) by central differences, at random states with large carrier angles;
-    the compiled functions equal the Python ones."""
-    from exudyn_bevel.multibody.symbolic_mesh import symbolic_generic_force
+    the compiled functions equal the Python ones (native: to the bit, the float operations
+    replayed; symbolic: 1e-12, another evaluation order)."""
+    from exudyn_bevel.multibody.compiled import compiled_generic_force
     k, pin0, kappa, t0 = 1e8, (0.07, -0.04), 3e4, (0.6, 0.8)
     a_vec, b_vec = tilt_vectors(t0, (1, 2), (4, 5), 7)
 
@@ -271,7 +272,8 @@ def test_out_of_plane_forces_are_minus_the_potential_gradient_and_compile():
     mbs = sc.AddSystem()
     rng = np.random.default_rng(5)
     for build, energy in cases:
-        sym = symbolic_generic_force(mbs, 7, lambda ops, t, q, q_t: build(ops, q))
+        sym = compiled_generic_force(mbs, 7, lambda ops, t, q, q_t: build(ops, q))
+        assert sym.implementation == implementation
         for _ in range(30):
             q = rng.normal(0.0, 1e-4, 7)
             q[6] = rng.uniform(-20.0, 20.0)
@@ -286,8 +288,11 @@ def test_out_of_plane_forces_are_minus_the_potential_gradient_and_compile():
             # sin/cos in phi (h^2): 1e-6 of the largest force bounds both
             scale = float(np.abs(force).max())
             np.testing.assert_allclose(force, -grad, rtol=0, atol=1e-6 * scale)
-            np.testing.assert_allclose(sym.evaluate(mbs, 0.0, list(q), [0.0] * 7), force,
-                                       rtol=0, atol=1e-12 * scale)
+            got = np.array(sym.evaluate(mbs, 0.0, list(q), [0.0] * 7))
+            if implementation == "native":
+                assert np.array_equal(got, force)
+            else:
+                np.testing.assert_allclose(got, force, rtol=0, atol=1e-12 * scale)
 
 
 # ---- a dynamic run ----------------------------------------------------------------------

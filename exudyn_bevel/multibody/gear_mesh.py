@@ -43,7 +43,7 @@ Generalised force: ``Q = -F dlambda/dq`` over the coordinates of the object's no
 ``ObjectGenericODE2`` with ``forceUserFunction``; q arrives without reference coordinates).
 Backends ``"python"`` (plain, the test reference), ``"numba"`` (compiled force law, still a
 Python call per evaluation) and ``"compiled"``: lambda, the law and Q without Python
-(:func:`exudyn_bevel.multibody.native_mesh.compiled_connectors_force`), from the same formulas
+(:func:`exudyn_bevel.multibody.compiled.compiled_connectors_force`), from the same formulas
 (:class:`MeshKinematics`): natively in C++ (the default where the module is built), or as one
 Exudyn symbolic expression on :mod:`exudyn_bevel.multibody.expression_ops`. Exudyn 1.13.6
 symbolic functions take at most 7 coordinates per object (:data:`SYMBOLIC_MAX_COORDINATES`):
@@ -68,7 +68,7 @@ from exudyn_bevel.multibody.expression_ops import FLOAT_OPS, Const, add
 from exudyn_bevel.multibody.mesh_force import (
     MeshForceLaw, compiled_kernels, mesh_force_kernel, transmission_error_kernel,
 )
-from exudyn_bevel.multibody.native_mesh import compiled_connectors_force
+from exudyn_bevel.multibody.compiled import compiled_connectors_force
 from exudyn_bevel.multibody.parts import node_size
 from exudyn_bevel.multibody.symbolic_mesh import SYMBOLIC_MAX_COORDINATES
 
@@ -386,7 +386,7 @@ def add_gear_mesh(mbs: exu.MainSystem, gear1: GearBody, gear2: GearBody, law: Me
     theta1_0 + Omega t (a speed source; its spin coordinate gets no gradient and should be
     locked). ``backend`` "python", "numba" (the force law compiled, still a Python call) or
     "compiled" (lambda, the law and Q without Python,
-    :func:`exudyn_bevel.multibody.native_mesh.compiled_connectors_force`; the symbolic
+    :func:`exudyn_bevel.multibody.compiled.compiled_connectors_force`; the symbolic
     implementation takes at most :data:`SYMBOLIC_MAX_COORDINATES` coordinates).
     ``locked``: (node, coordinate) pairs held at zero by constraints (e.g. a fixed ring): no gradient, read as 0, and nodes
     with nothing else left out (the explicit solvers move locked coordinates inside a step and

@@ -398,7 +398,7 @@ def mesh_force_series(law: "MeshForceLaw", theta1_rad: np.ndarray, lam_m: np.nda
     la = np.ascontiguousarray(lam_m, dtype=float)
     ld = np.ascontiguousarray(lam_dot_m_per_s, dtype=float)
     if compiled:
-        from exudyn_bevel.multibody.native_mesh import native_force_series
+        from exudyn_bevel.multibody.native import native_force_series
         native = native_force_series(law, th, la, ld)
         if native is not None:
             return native

@@ -728,9 +728,9 @@ def compiled_pair_mesh_force(mbs: exu.MainSystem, law: MeshForceLaw, prescribed)
     """The compiled force [0, -F] of the lumped pair's 2-coordinate mesh object [theta1, s]
     (lambda = s + r1 theta1_prescribed - e): natively (the same :class:`MeshKinematics` over
     [theta1, s] as a gear-mesh connector) or as the symbolic tree
-    (:func:`exudyn_bevel.multibody.native_mesh.compiled_implementation`)."""
-    from exudyn_bevel.multibody.native_mesh import (compiled_implementation,
-                                                    native_connectors_force)
+    (:func:`exudyn_bevel.multibody.compiled.compiled_implementation`)."""
+    from exudyn_bevel.multibody.compiled import compiled_implementation
+    from exudyn_bevel.multibody.native import native_connectors_force
     if compiled_implementation() == "symbolic":
         from exudyn_bevel.multibody.symbolic_mesh import symbolic_mesh_force
         return symbolic_mesh_force(mbs, law, prescribed=prescribed)

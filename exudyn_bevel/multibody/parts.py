@@ -230,11 +230,11 @@ def _grounded_element(mbs: exu.MainSystem, spin: Coordinate, k: float, c: float,
         def element_uf(mbs, t, itemNumber, displacement, velocity, stiffness, damping, offset):
             return force(FLOAT_OPS, t, displacement, velocity)
         return _spring(mbs, None, spin, k, c, element_uf)
-    from exudyn_bevel.multibody.symbolic_mesh import symbolic_generic_force
+    from exudyn_bevel.multibody.compiled import compiled_generic_force
     node, i = int(spin[0]), int(spin[1])
     n = node_size(mbs, node)
     unit = Const.unit(n, i)
-    sym = symbolic_generic_force(mbs, n, lambda ops, t, q, q_t: ops.combine(
+    sym = compiled_generic_force(mbs, n, lambda ops, t, q, q_t: ops.combine(
         [(force(ops, t, ops.item(q, i), ops.item(q_t, i)) * -1.0, unit)], None, n))
     obj = mbs.AddObject(ObjectGenericODE2(nodeNumbers=[node],
                                           forceUserFunction=sym.user_function))

@@ -92,7 +92,7 @@ from exudyn_bevel.multibody.gear_mesh import (CarrierBody, GearBody, GearMeshIte
 from exudyn_bevel.multibody.expression_ops import Const, add
 from exudyn_bevel.multibody.mesh_force import MeshForceLaw, build_mesh_law
 from exudyn_bevel.multibody.parameters import Inertia, MeshModel, Operating
-from exudyn_bevel.multibody.symbolic_mesh import generic_force, user_function_of
+from exudyn_bevel.multibody.compiled import generic_force, user_function_of
 from exudyn_bevel.multibody.planetary_out_of_plane import (OUT_OF_PLANE_DOFS, OutOfPlaneItems,
                                                            add_out_of_plane)
 

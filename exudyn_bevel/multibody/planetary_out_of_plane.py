@@ -49,7 +49,7 @@ from exudyn.itemInterface import (CoordinateConstraint, CoordinateSpringDamper,
                                   MarkerNodeCoordinate, NodeGenericODE2, ObjectGenericODE2)
 
 from exudyn_bevel.multibody.expression_ops import Const, add
-from exudyn_bevel.multibody.symbolic_mesh import generic_force, user_function_of
+from exudyn_bevel.multibody.compiled import generic_force, user_function_of
 
 __all__ = ["OutOfPlaneItems", "OUT_OF_PLANE_DOFS", "mesh_tilt_force", "tilt_vectors",
            "pin_axial_force", "bearing_tilt_stiffness", "add_out_of_plane"]

@@ -31,12 +31,10 @@ import numpy as np
 import exudyn as exu
 
 from exudyn_bevel.errors import ParameterError
-from exudyn_bevel.multibody.expression_ops import FLOAT_OPS
 from exudyn_bevel.multibody.mesh_force import MeshForceLaw
 
 __all__ = ["SymbolicMeshForce", "symbolic_mesh_force", "symbolic_connector_force",
            "symbolic_connectors_force", "SymbolicForce", "symbolic_generic_force",
-           "generic_force", "user_function_of",
            "SYMBOLIC_MAX_COORDINATES",
            "mesh_force_cells", "law_period"]
 
@@ -560,6 +558,7 @@ class SymbolicForce:
 
     user_function: Any
     _keep: list = field(default_factory=list, repr=False)
+    implementation: ClassVar[str] = "symbolic"
 
     def evaluate(self, mbs: exu.MainSystem, t: float, q, q_t) -> list[float]:
         """The generalized force at one state (C++ evaluation, for tests)."""
@@ -573,22 +572,3 @@ def symbolic_generic_force(mbs: exu.MainSystem, n: int, build) -> SymbolicForce:
     uf, keep, _ = _compiled(mbs, n, lambda ops, t, q, q_t: (build(ops, t, q, q_t), 0),
                             "generic_force_symbolic")
     return SymbolicForce(user_function=uf, _keep=keep)
-
-
-def generic_force(mbs: exu.MainSystem, n: int, build, backend: str):
-    """The force of an ObjectGenericODE2 over ``n`` coordinates from one formula
-    ``build(ops, t, q, q_t)``: backend "compiled", a :class:`SymbolicForce`
-    (:func:`symbolic_generic_force`); any other, the plain Python forceUserFunction of the same
-    formula on floats. Keep the returned object alive with the system; give Exudyn
-    :func:`user_function_of` it."""
-    if backend == "compiled":
-        return symbolic_generic_force(mbs, n, build)
-
-    def generic_force_uf(mbs, t, itemNumber, q, q_t):
-        return build(FLOAT_OPS, t, q, q_t)
-    return generic_force_uf
-
-
-def user_function_of(force) -> Any:
-    """What to pass as ``forceUserFunction`` for a :func:`generic_force` result."""
-    return force.user_function if isinstance(force, SymbolicForce) else force

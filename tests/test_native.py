@@ -1,4 +1,4 @@
-"""The native (C++) implementation of the compiled mesh force: Exudyn calls it without Python,
+"""The native (C++) implementation of the compiled forces: Exudyn calls it without Python,
 it equals the Python kernel along whole runs, and bad use is refused by name.
 
 Pointwise equality at random states (carrier meshes, fixed meshes, 8 coordinates, constant
@@ -18,11 +18,11 @@ from exudyn_bevel.config import RunConfig
 from exudyn_bevel.errors import ParameterError
 from exudyn_bevel.gears.faults import ToothFault
 from exudyn_bevel.gears.stiffness import mesh_stiffness_table
-from exudyn_bevel.multibody import native_mesh
+from exudyn_bevel.multibody import compiled, native
 from exudyn_bevel.multibody.parameters import MeshModel, SolverSettings
 from exudyn_bevel.studies.simulation import run
 
-ext = native_mesh._ext
+ext = native._ext
 
 
 def _one_mesh_system(user_function, n_steps: int):
@@ -63,15 +63,15 @@ def pair_force():
     law = build_mesh_law(synthetic_table(broken=2), GearPair(), Inertia(),
                          Operating(te_amplitude_m=3e-6, te_frequency_hz=700.0), MeshModel())
     kin = MeshKinematics(n_q=2, linear=Const((0.0, 1.0)), i_spin1=0, offset_rad=0.0)
-    return native_mesh.native_connectors_force([law], [kin]), law, kin
+    return native.native_connectors_force([law], [kin]), law, kin
 
 
 def test_native_is_usable_here():
     """CI builds the module: a missing or non-shared build must fail loudly here, not fall
     back to the symbolic trees unnoticed."""
-    ok, why = native_mesh.native_status()
+    ok, why = native.native_status()
     assert ok, why
-    assert native_mesh.compiled_implementation() == "native"
+    assert compiled.compiled_implementation() == "native"
 
 
 def test_exudyn_calls_the_native_function_without_python(pair_force):
@@ -121,7 +121,7 @@ def test_paper_pair_native_equals_python_kernel_run(fault):
     table = mesh_stiffness_table(cfg.gear_pair, cfg.faults, cfg.stiffness)
     native = run(cfg, table=table)
     assert native.response.meta["compiled_implementation"] == "native"
-    with native_mesh.using_implementation("symbolic"):
+    with compiled.using_implementation("symbolic"):
         symbolic = run(cfg, table=table)
     assert symbolic.response.meta["compiled_implementation"] == "symbolic"
     python = run(cfg.replace(solver=dataclasses.replace(solver, kernel_backend="python")),
@@ -142,12 +142,12 @@ def test_bad_use_is_refused_by_name(monkeypatch, pair_force):
         ext.evaluate(force.slot, 0.0, [0.0] * 3, [0.0] * 3)
     with pytest.raises(IndexError, match="slot = 9999; valid: 0 to"):
         ext.evaluate(9999, 0.0, [0.0, 0.0], [0.0, 0.0])
-    monkeypatch.setenv(native_mesh.ENV_VARIABLE, "fast")
+    monkeypatch.setenv(compiled.ENV_VARIABLE, "fast")
     with pytest.raises(ParameterError, match="EXUDYN_BEVEL_COMPILED = 'fast'; valid: auto, "
                                              "native, symbolic"):
-        native_mesh.compiled_implementation()
+        compiled.compiled_implementation()
     with pytest.raises(ParameterError, match="implementation = 'fast'"):
-        with native_mesh.using_implementation("fast"):
+        with compiled.using_implementation("fast"):
             pass
 
 
@@ -161,14 +161,14 @@ def test_slots_are_released_with_their_force():
     from synthetic_tables import synthetic_table
     law = build_mesh_law(synthetic_table(), GearPair(), Inertia(), Operating(), MeshModel())
     kin = MeshKinematics(n_q=2, linear=Const((0.0, 1.0)), i_spin1=0, offset_rad=0.0)
-    free = len(native_mesh._POOL.free)
+    free = len(native._POOL.free)
     for _ in range(3 * ext.N_SLOTS):
-        f = native_mesh.native_connectors_force([law], [kin])
-        assert len(native_mesh._POOL.free) == free - 1
+        f = native.native_connectors_force([law], [kin])
+        assert len(native._POOL.free) == free - 1
         del f
-    assert len(native_mesh._POOL.free) == free
+    assert len(native._POOL.free) == free
     with pytest.raises(ValueError, match="is not configured"):
-        ext.evaluate(native_mesh._POOL.free[-1], 0.0, [0.0, 0.0], [0.0, 0.0])
+        ext.evaluate(native._POOL.free[-1], 0.0, [0.0, 0.0], [0.0, 0.0])
 
 
 @pytest.mark.parametrize("contact", ["pairs", "paper"])
@@ -189,8 +189,54 @@ def test_native_force_series_equals_the_python_loop(contact):
     lam_dot = rng.normal(0.0, 1e-2, n)
     th[5], lam[7], lam_dot[9] = np.nan, np.inf, -np.inf
     f_py, k_py = mesh_force_series(law, th, lam, lam_dot, compiled=False)
-    f_c, k_c = native_mesh.native_force_series(law, th, lam, lam_dot)
+    f_c, k_c = native.native_force_series(law, th, lam, lam_dot)
     assert np.count_nonzero(f_py > 0) > 1000 and np.count_nonzero(f_py < 0) > 1000
     assert np.array_equal(f_c, f_py, equal_nan=True) and np.array_equal(k_c, k_py,
                                                                           equal_nan=True)
     assert np.isnan(f_c[[5, 7, 9]]).all() and np.isfinite(np.delete(f_c, [5, 7, 9])).all()
+
+
+def test_tape_replays_the_float_operations_exactly():
+    """A formula using every recordable operation (t, q, q', + - * /, negation, abs, cos, sin,
+    dot and combine with constant vectors, float constants on either side) recorded once and
+    replayed in C++ equals the float evaluation to the bit at 2000 random states; a branch on
+    a state cannot be recorded and says so."""
+    from exudyn_bevel.multibody.expression_ops import FLOAT_OPS, Const, TAPE_OPS, add
+
+    a, b = Const((0.5, 0.0, -2.0, 1.0)), Const((0.0, 3.0, 0.0, 0.25))
+
+    def build(ops, t, q, q_t):
+        phi = ops.item(q, 3)
+        c, s = ops.cos(phi), ops.sin(phi)
+        x = add(c * ops.dot(q, a), s * ops.dot(q_t, b), -ops.item(q_t, 0) / 7.0, 2.5)
+        y = ops.abs(x) * x - 3.0 * t + 1.0 / (2.0 + c * c)
+        v = ops.combine([(x, a), (y, b), (s * -1.0, Const.unit(4, 2))], Const((1.0, 0, 0, 0)), 4)
+        return ops.combine([(ops.vdot(q, v), Const.unit(4, 1))], None, 4)
+
+    force = native.native_generic_force(4, build)
+    rng = np.random.default_rng(4)
+    for _ in range(2000):
+        q, q_t = list(rng.normal(0, 1, 4)), list(rng.normal(0, 1, 4))
+        q[3] = rng.uniform(-40.0, 40.0)
+        t = float(rng.uniform(0.0, 2.0))
+        assert force.evaluate(None, t, q, q_t) == build(FLOAT_OPS, t, q, q_t)
+    with pytest.raises(TypeError, match="branches on a state"):
+        native.native_generic_force(1, lambda ops, t, q, q_t: [1.0 if q[0] > 0 else 0.0])
+    with pytest.raises(ValueError, match="returns 2 entries for n = 3"):
+        native.native_generic_force(3, lambda ops, t, q, q_t: [q[0], q[1]])
+    assert TAPE_OPS.cos(0.0) == 1.0          # constants stay constants
+
+
+def test_tape_refuses_instructions_outside_itself():
+    slot = native._POOL.take()
+    try:
+        with pytest.raises(ValueError, match="reads outside the tape"):
+            ext.configure_tape(slot, 2, [(2, 0, -1, 0.0), (4, 0, 5, 0.0)], [(1, 0.0), (-1, 0.0)])
+        with pytest.raises(ValueError, match="reads outside the tape"):
+            ext.configure_tape(slot, 2, [(2, 7, -1, 0.0)], [(0, 0.0), (-1, 0.0)])
+        with pytest.raises(ValueError, match="unknown operation 99"):
+            ext.configure_tape(slot, 1, [(99, 0, 0, 0.0)], [(0, 0.0)])
+        with pytest.raises(ValueError, match="1 outputs for n_q = 2"):
+            ext.configure_tape(slot, 2, [(2, 0, -1, 0.0)], [(0, 0.0)])
+    finally:
+        native._POOL.give_back(slot)

@@ -1,9 +1,13 @@
-// Gear-mesh generalized forces in C++, called by Exudyn without Python.
+// Generalized forces in C++ for Exudyn ObjectGenericODE2 objects, called without Python.
 //
-// The formulas are those of exudyn_bevel/multibody/mesh_force.py (mesh_force_kernel, _lookup,
-// transmission_error_kernel) and gear_mesh.py (MeshKinematics.evaluate), operation for
-// operation in the same order, so that a force here equals the Python reference bit for bit
-// (compiled with -ffp-contract=off: no fused multiply-add).
+// Two kinds of term, summed per object:
+// * gear meshes: the formulas of exudyn_bevel/multibody/mesh_force.py (mesh_force_kernel,
+//   _lookup, transmission_error_kernel) and gear_mesh.py (MeshKinematics.evaluate), operation
+//   for operation in the same order;
+// * a tape: the operations a formula written on expression_ops performed on floats, recorded
+//   once (expression_ops.TapeOps) and replayed here (planet bearings, drives, loads).
+// Either way a force equals the Python reference bit for bit (compiled with
+// -ffp-contract=off: no fused multiply-add).
 //
 // How Exudyn calls it: an ObjectGenericODE2 forceUserFunction is stored as a
 // std::function<StdVector(const MainSystem&, Real, Index, StdVector, StdVector)>. When the
@@ -98,10 +102,27 @@ struct Mesh {
     Kinematics kin;
 };
 
+// tape instruction codes (expression_ops.TAPE_OPCODES)
+enum Op : int { CONST = 0, TIME = 1, Q = 2, QT = 3, ADD = 4, SUB = 5, MUL = 6, DIV = 7, NEG = 8,
+                ABS = 9, COS = 10, SIN = 11 };
+
+struct Instr {
+    int op, a, b;
+    double v;
+};
+
+struct Tape {
+    std::vector<Instr> code;               // instruction k writes register k
+    std::vector<std::pair<int, double>> out;   // per coordinate: register (>= 0) or constant
+    mutable StdVector reg;
+};
+
 struct Slot {
     bool used = false;
     int n_q = 0;
     std::vector<Mesh> meshes;
+    bool has_tape = false;
+    Tape tape;
 };
 
 Slot slots[N_SLOTS];
@@ -279,9 +300,35 @@ void add_mesh_force(const Mesh& m, double t, const StdVector& q, const StdVector
     for (int i = 0; i < K.n_q; ++i) out[i] += -f * grad[i];
 }
 
+void run_tape(const Tape& T, double t, const StdVector& q, const StdVector& q_t,
+              StdVector& out) {
+    double* r = T.reg.data();
+    const size_t n = T.code.size();
+    for (size_t k = 0; k < n; ++k) {
+        const Instr& I = T.code[k];
+        switch (I.op) {
+            case CONST: r[k] = I.v; break;
+            case TIME: r[k] = t; break;
+            case Q: r[k] = q[I.a]; break;
+            case QT: r[k] = q_t[I.a]; break;
+            case ADD: r[k] = r[I.a] + r[I.b]; break;
+            case SUB: r[k] = r[I.a] - r[I.b]; break;
+            case MUL: r[k] = r[I.a] * r[I.b]; break;
+            case DIV: r[k] = r[I.a] / r[I.b]; break;
+            case NEG: r[k] = -r[I.a]; break;
+            case ABS: r[k] = std::fabs(r[I.a]); break;
+            case COS: r[k] = std::cos(r[I.a]); break;
+            case SIN: r[k] = std::sin(r[I.a]); break;
+        }
+    }
+    for (size_t i = 0; i < T.out.size(); ++i)
+        out[i] = T.out[i].first >= 0 ? r[T.out[i].first] : T.out[i].second;
+}
+
 StdVector slot_force(int slot, double t, const StdVector& q, const StdVector& q_t) {
     const Slot& S = slots[slot];
     StdVector out(S.n_q, 0.0);
+    if (S.has_tape) run_tape(S.tape, t, q, q_t, out);
     for (const Mesh& m : S.meshes) add_mesh_force(m, t, q, q_t, out);
     return out;
 }
@@ -358,7 +405,42 @@ void configure(int slot, int n_q, const std::vector<std::tuple<LawArgs, TEArgs, 
         if (meshes.back().kin.n_q != n_q)
             throw std::invalid_argument("mesh kinematics over another coordinate count");
     }
+    slots[slot] = Slot();
     slots[slot].meshes = std::move(meshes);
+    slots[slot].n_q = n_q;
+    slots[slot].used = true;
+}
+
+// a recorded formula (expression_ops.record_tape): instructions (op, a, b, value), and per
+// coordinate the output register (or -1 and a constant)
+void configure_tape(int slot, int n_q, const std::vector<std::tuple<int, int, int, double>>& code,
+                    const std::vector<std::pair<int, double>>& out) {
+    check_slot(slot);
+    if (out.size() != static_cast<size_t>(n_q))
+        throw std::invalid_argument("tape: " + std::to_string(out.size()) + " outputs for n_q = " +
+                                    std::to_string(n_q));
+    Tape T;
+    const int n = static_cast<int>(code.size());
+    for (int k = 0; k < n; ++k) {
+        Instr I;
+        std::tie(I.op, I.a, I.b, I.v) = code[k];
+        if (I.op < CONST || I.op > SIN)
+            throw std::invalid_argument("tape: unknown operation " + std::to_string(I.op));
+        const bool unary = I.op == NEG || I.op == ABS || I.op == COS || I.op == SIN;
+        const bool binary = I.op >= ADD && I.op <= DIV;
+        if (((I.op == Q || I.op == QT) && (I.a < 0 || I.a >= n_q)) ||
+            ((unary || binary) && (I.a < 0 || I.a >= k)) || (binary && (I.b < 0 || I.b >= k)))
+            throw std::invalid_argument("tape: instruction " + std::to_string(k) +
+                                        " reads outside the tape or the coordinates");
+        T.code.push_back(I);
+    }
+    for (const auto& o : out)
+        if (o.first >= n) throw std::invalid_argument("tape: output beyond the tape");
+    T.out = out;
+    T.reg.assign(code.size(), 0.0);
+    slots[slot] = Slot();
+    slots[slot].tape = std::move(T);
+    slots[slot].has_tape = true;
     slots[slot].n_q = n_q;
     slots[slot].used = true;
 }
@@ -460,11 +542,13 @@ void def_slots(py::module_& m, std::integer_sequence<int, I...>) {
 
 }  // namespace
 
-PYBIND11_MODULE(_native_mesh, m) {
-    m.doc() = "Gear-mesh generalized forces in C++ for Exudyn forceUserFunctions";
+PYBIND11_MODULE(_native, m) {
+    m.doc() = "Generalized forces in C++ for Exudyn forceUserFunctions (gear meshes, tapes)";
     m.attr("N_SLOTS") = N_SLOTS;
     m.attr("INTERNALS_ID") = PYBIND11_INTERNALS_ID;
     m.def("configure", &configure, py::arg("slot"), py::arg("n_q"), py::arg("meshes"));
+    m.def("configure_tape", &configure_tape, py::arg("slot"), py::arg("n_q"), py::arg("code"),
+          py::arg("out"));
     m.def("release", &release, py::arg("slot"));
     m.def("evaluate", &evaluate, py::arg("slot"), py::arg("t"), py::arg("q"), py::arg("q_t"));
     m.def("force_series", &force_series, py::arg("law"), py::arg("theta"), py::arg("lam"),

@@ -1,0 +1,153 @@
+"""Generalized forces in C++ (the native implementation of the compiled path).
+
+The C++ module ``_native`` (built with the package from ``_native.cpp``) computes the
+generalized force of an ObjectGenericODE2 from
+
+* gear meshes: ``Q = sum_j -F_j(theta, lambda, lambda') dlambda_j/dq`` over
+  :class:`exudyn_bevel.multibody.gear_mesh.MeshKinematics` and the law of
+  :mod:`exudyn_bevel.multibody.mesh_force`, the Python kernel's operations in its order; or
+* a tape: any formula written on :mod:`exudyn_bevel.multibody.expression_ops` (planet
+  bearings, drives, loads), its float operations recorded once
+  (:func:`~exudyn_bevel.multibody.expression_ops.record_tape`) and replayed.
+
+Either way the force equals the Python one to the bit. Exudyn calls it without Python: pybind11
+hands Exudyn the raw pointer of a bound C++ function of exactly Exudyn's std::function type
+when both modules share pybind11's internals (:func:`native_status`). A plain function pointer
+holds no state, so the module exports one function per slot; a :class:`NativeForce` holds a
+slot for as long as it lives. :mod:`exudyn_bevel.multibody.compiled` chooses between this and
+Exudyn's symbolic functions.
+"""
+from __future__ import annotations
+
+import weakref
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import exudyn as exu  # noqa: F401  (Exudyn's types registered before the check below)
+
+from exudyn_bevel.errors import ParameterError
+from exudyn_bevel.multibody.expression_ops import record_tape
+from exudyn_bevel.multibody.mesh_force import MeshForceLaw
+
+try:
+    from exudyn_bevel.multibody import _native as _ext
+    _IMPORT_ERROR = ""
+except ImportError as err:  # not built (no compiler at install time, or not Linux)
+    _ext = None
+    _IMPORT_ERROR = str(err)
+
+__all__ = ["NativeForce", "native_status", "native_available", "native_connectors_force",
+           "native_generic_force", "native_force_series"]
+
+
+def native_status() -> tuple[bool, str]:
+    """(usable, reason): whether the C++ module is built and shares pybind11's internals with
+    Exudyn (otherwise Exudyn would wrap it in a Python call at every evaluation)."""
+    if _ext is None:
+        return False, (f"the C++ module exudyn_bevel.multibody._native is not built "
+                       f"({_IMPORT_ERROR}); reinstall with a C++17 compiler")
+    if not _ext.shares_exudyn_internals():
+        return False, (f"the C++ module does not share pybind11's internals with Exudyn "
+                       f"(module: {_ext.INTERNALS_ID}); rebuild with "
+                       "EXUDYN_BEVEL_PYBIND11_ABI set to Exudyn's ABI tag")
+    return True, "native C++ forces"
+
+
+def native_available() -> bool:
+    return native_status()[0]
+
+
+class _SlotPool:
+    """The module's slots (one exported C++ function each), reused least recently first."""
+
+    def __init__(self) -> None:
+        self.free: deque[int] = deque(range(_ext.N_SLOTS)) if _ext is not None else deque()
+
+    def take(self) -> int:
+        if not self.free:
+            raise ParameterError(f"native forces: all {_ext.N_SLOTS} slots are held by live "
+                                 "models; valid: at most that many compiled force objects "
+                                 "alive at once (or EXUDYN_BEVEL_COMPILED=symbolic)")
+        return self.free.popleft()
+
+    def give_back(self, slot: int) -> None:
+        _ext.release(slot)
+        self.free.append(slot)
+
+
+_POOL = _SlotPool()
+
+
+@dataclass(eq=False)
+class NativeForce:
+    """A configured slot: ``user_function`` for Exudyn. Keep this object alive as long as the
+    system (its slot is released, and later reused, when it is collected). ``n_leaves`` 0 (no
+    expression tree); ``law`` the first mesh's law (None for a tape)."""
+
+    user_function: Any
+    slot: int
+    n_q: int
+    law: MeshForceLaw | None = None
+    n_leaves: int = 0
+    _finalizer: Any = field(default=None, repr=False)
+    implementation: ClassVar[str] = "native"
+
+    def evaluate(self, mbs: exu.MainSystem, t: float, q, q_t) -> list[float]:
+        """The generalized force at one state (the same C++ function, for tests)."""
+        return list(_ext.evaluate(self.slot, float(t), [float(v) for v in q],
+                                  [float(v) for v in q_t]))
+
+
+def _configured(n_q: int, configure, law: MeshForceLaw | None) -> NativeForce:
+    ok, why = native_status()
+    if not ok:
+        raise ParameterError(f"native force: {why}")
+    slot = _POOL.take()
+    try:
+        configure(slot)
+    except Exception:
+        _POOL.free.appendleft(slot)
+        raise
+    out = NativeForce(user_function=getattr(_ext, f"force_{slot}"), slot=slot, n_q=int(n_q),
+                      law=law)
+    out._finalizer = weakref.finalize(out, _POOL.give_back, slot)
+    return out
+
+
+def _kinematics_args(kin: Any) -> tuple:
+    n = int(kin.n_q)
+    zero = [0.0] * n
+    theta0, omega = (0.0, 0.0) if kin.prescribed is None else kin.prescribed
+    return (n, list(kin.linear.dense), -1 if kin.i_spin1 is None else int(kin.i_spin1),
+            float(kin.offset_rad), 0 if kin.prescribed is None else 1, float(theta0),
+            float(omega), float(kin.r1_prescribed),
+            -1 if kin.i_carrier is None else int(kin.i_carrier), float(kin.k1),
+            zero if kin.a_p is None else list(kin.a_p.dense),
+            zero if kin.a_q is None else list(kin.a_q.dense),
+            float(kin.pv), float(kin.qv), float(kin.rv), float(kin.carrier_spin_term))
+
+
+def native_connectors_force(laws: list[MeshForceLaw], kinematics: list[Any]) -> NativeForce:
+    """The native forceUserFunction ``sum_j (-F_j) G_j`` of meshes over the same coordinates."""
+    n_q = int(kinematics[0].n_q)
+    meshes = [(law.kernel_args(), law.te.kernel_args(), _kinematics_args(kin))
+              for law, kin in zip(laws, kinematics)]
+    return _configured(n_q, lambda slot: _ext.configure(slot, n_q, meshes), laws[0])
+
+
+def native_generic_force(n: int, build) -> NativeForce:
+    """The native forceUserFunction of ``build(ops, t, q, q_t)`` over n coordinates (the
+    formula of the Python user function, :mod:`exudyn_bevel.multibody.expression_ops`)."""
+    code, out = record_tape(int(n), build)
+    return _configured(n, lambda slot: _ext.configure_tape(slot, int(n), code, out), None)
+
+
+def native_force_series(law: MeshForceLaw, theta1_rad, lam_m, lam_dot_m_per_s
+                        ) -> tuple[Any, Any] | None:
+    """(force N, stiffness N/m) of the law at many states in C++ (NaN where a state is not
+    finite), or None when the module is not built; called from Python, so it does not need
+    the shared internals. The arrays are float64 of one length."""
+    if _ext is None:
+        return None
+    return _ext.force_series(law.kernel_args(), theta1_rad, lam_m, lam_dot_m_per_s)
