@@ -1,5 +1,6 @@
 """numba's disk cache serves a second process: neither the reference integrator's kernel nor
-the sampled mesh-force loop (the fallback of the native one) is compiled again (a miss costs 1.5 s to 20 s per process)."""
+the sampled mesh-force loop (the fallback of the native one) is compiled again (a miss costs
+1.5 s to 20 s per process)."""
 from __future__ import annotations
 
 import json

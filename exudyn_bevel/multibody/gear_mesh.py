@@ -388,9 +388,10 @@ def add_gear_mesh(mbs: exu.MainSystem, gear1: GearBody, gear2: GearBody, law: Me
     "compiled" (lambda, the law and Q without Python,
     :func:`exudyn_bevel.multibody.compiled.compiled_connectors_force`; the symbolic
     implementation takes at most :data:`SYMBOLIC_MAX_COORDINATES` coordinates).
-    ``locked``: (node, coordinate) pairs held at zero by constraints (e.g. a fixed ring): no gradient, read as 0, and nodes
-    with nothing else left out (the explicit solvers move locked coordinates inside a step and
-    reset them at its end: a mesh reading them would see that).
+    ``locked``: (node, coordinate) pairs held at zero by constraints (e.g. a fixed ring): no
+    gradient, read as 0, and nodes with nothing else left out (the explicit solvers move
+    locked coordinates inside a step and reset them at its end: a mesh reading them would see
+    that).
     """
     check_choice("backend", backend, MESH_BACKENDS)
     if not isinstance(law, MeshForceLaw):
