@@ -1051,7 +1051,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     else:
         run_dir = Path(args.out) if args.out else Path(tempfile.mkdtemp(prefix="paper_"))
         reproduce_paper(RunConfig(), run_dir, jobs=jobs)
-        source = f"paper job run into `{run_dir}`"
+        # a temporary directory's name says nothing to the report's reader
+        source = (f"paper job run into `{run_dir}`" if args.out else
+                  "paper job run into a temporary directory")
     data = json.loads((run_dir / "paper.json").read_text())
     cfg = config_from_mapping(data["settings"]["config"])
     report = Path(args.report)

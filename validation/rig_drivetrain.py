@@ -70,6 +70,10 @@ def main(argv=None) -> int:
     h = solver_steps(solver)[0]
     for backend in ("python", "numba", "compiled"):
         desc, laws = description_from_config(data)
+        # a 1 ms run first: the numba load and Exudyn's first-solve set-up (0.1 s) are no
+        # part of the cost per simulated second
+        run_drivetrain(desc, dataclasses.replace(solver, duration_s=1e-3), backend=backend,
+                       laws=laws)
         run = run_drivetrain(desc, solver, backend=backend, laws=laws)
         runs[backend] = run
         per_s = run.wall_s / args.run_s
