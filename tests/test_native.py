@@ -240,3 +240,36 @@ def test_tape_refuses_instructions_outside_itself():
             ext.configure_tape(slot, 2, [(2, 0, -1, 0.0)], [(0, 0.0)])
     finally:
         native._POOL.give_back(slot)
+
+
+@pytest.mark.parametrize("speed_drive", [False, True])
+def test_lumped_pair_mesh_force_equals_its_python_function(speed_drive):
+    """The lumped pair's [theta1, s] mesh object, torque drive (theta1 a coordinate) and speed
+    drive (theta1 = theta0 + Omega t): the native force equals the pair's Python function to
+    the bit at random states over both flanks and the gap, with the TE."""
+    from exudyn_bevel.gears.geometry import GearPair
+    from exudyn_bevel.multibody.mesh_force import build_mesh_law
+    from exudyn_bevel.multibody.model import (_two_coordinate_user_function,
+                                              compiled_pair_mesh_force)
+    from exudyn_bevel.multibody.parameters import Inertia, Operating
+    from synthetic_tables import synthetic_table
+    law = build_mesh_law(synthetic_table(broken=3), GearPair(), Inertia(),
+                         Operating(te_amplitude_m=2e-6, te_frequency_hz=650.0), MeshModel())
+    prescribed = (0.3, 31.4) if speed_drive else None
+    force = compiled_pair_mesh_force(None, law, prescribed)
+    assert force.implementation == "native"
+    python = _two_coordinate_user_function(law, prescribed, "python")
+    rng = np.random.default_rng(6)
+    sides = set()
+    for _ in range(3000):
+        t = float(rng.uniform(0.0, 1.0))
+        lam = rng.uniform(-40e-6, 40e-6)
+        if speed_drive:          # s = lambda - r1 theta1(t) (the TE is a few um)
+            q = [0.0, lam - float(law.g[3]) * (prescribed[0] + prescribed[1] * t)]
+        else:
+            q = [rng.uniform(-40.0, 40.0), lam]
+        q_t = list(rng.normal(0.0, 1e-2, 2))
+        expected = python(None, t, 0, q, q_t)
+        sides.add(int(np.sign(expected[1])))
+        assert force.evaluate(None, t, q, q_t) == expected
+    assert sides == {-1, 0, 1}
