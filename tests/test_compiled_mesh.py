@@ -108,7 +108,7 @@ def test_compiled_carrier_mesh_equals_python_pointwise(kind, contact, broken, da
         expected = np.array(ref(mbs, t, 0, q, q_t))
         lam = items.monitor[0]
         counts["drive" if lam > b else "coast" if lam < -b else "gap"] += 1
-        got = np.array(items.symbolic.evaluate(mbs, t, q, q_t))
+        got = np.array(items.compiled_force.evaluate(mbs, t, q, q_t))
         worst = max(worst, float(np.max(np.abs(got - expected))))
         scale = max(scale, float(np.max(np.abs(expected))))
     assert min(counts.values()) > 700
@@ -134,7 +134,7 @@ def _compare(items, mbs, states, implementation):
     worst = scale = 0.0
     for t, q, q_t in states:
         expected = np.array(items.reference_function(mbs, t, 0, q, q_t))
-        got = np.array(items.symbolic.evaluate(mbs, t, q, q_t))
+        got = np.array(items.compiled_force.evaluate(mbs, t, q, q_t))
         worst = max(worst, float(np.max(np.abs(got - expected))))
         scale = max(scale, float(np.max(np.abs(expected))))
     _assert_equal(implementation, worst, scale)
@@ -193,7 +193,7 @@ def test_compiled_constant_table_law_equals_python(backlash_um, implementation):
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
     items = _mesh("internal", law, "compiled", mbs)
-    assert items.symbolic.n_leaves == (1 if implementation == "symbolic" else 0)
+    assert items.compiled_force.n_leaves == (1 if implementation == "symbolic" else 0)
     rng = np.random.default_rng(5)
     states = []
     for _ in range(500):

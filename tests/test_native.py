@@ -273,3 +273,26 @@ def test_lumped_pair_mesh_force_equals_its_python_function(speed_drive):
         sides.add(int(np.sign(expected[1])))
         assert force.evaluate(None, t, q, q_t) == expected
     assert sides == {-1, 0, 1}
+
+
+def test_rigid_pair_with_free_tilts_runs_compiled_and_equals_python():
+    """Free tilts need rigid bodies, whose mesh object has 12 coordinates: beyond Exudyn's
+    symbolic functions, within the native ones. The compiled rigid run is the Python rigid
+    run with the mesh force computed in C++ (bitwise the same force): identical records."""
+    from exudyn_bevel.gears.geometry import GearPair
+    from exudyn_bevel.multibody.model import run_pair
+    from exudyn_bevel.multibody.parameters import Bearings
+    from synthetic_tables import synthetic_table
+    bearings = Bearings(tilt_stiffness1_Nm_per_rad=2e6, tilt_stiffness2_Nm_per_rad=3e6)
+    solver = SolverSettings(duration_s=0.01)
+    runs = {b: run_pair(synthetic_table(broken=2), GearPair(), bearings=bearings, solver=solver,
+                        kernel_backend=b) for b in ("python", "compiled")}
+    assert runs["compiled"].meta["compiled_implementation"] == "native"
+    assert runs["compiled"].meta["tilts_locked"] is False
+    for name in ("q", "q_t", "q_tt", "lambda_m", "mesh_force_N"):
+        a, b = getattr(runs["compiled"], name), getattr(runs["python"], name)
+        assert np.array_equal(a, b), name
+    with compiled.using_implementation("symbolic"):
+        with pytest.raises(ParameterError, match="needs the native implementation"):
+            run_pair(synthetic_table(), GearPair(), bearings=bearings, solver=solver,
+                     kernel_backend="compiled")

@@ -324,11 +324,21 @@ class GearMeshItems:
     #: backend "compiled" it evaluates lambda and F after a run and in tests)
     reference_function: Callable = field(default=None, repr=False)
     kinematics: "MeshKinematics" = field(default=None, repr=False)
-    symbolic: Any = field(default=None, repr=False)   #: kept alive with the items
+    #: the compiled force (NativeForce or SymbolicMeshForce), kept alive with the items
+    compiled_force: Any = field(default=None, repr=False)
 
     def ode2_indices(self, mbs: exu.MainSystem) -> np.ndarray:
         """Global ODE2 index of each gradient entry (assembled system)."""
         return np.array([mbs.GetNodeODE2Index(n) + c for n, c in self.coordinates])
+
+    def read_lambda(self, mbs: exu.MainSystem, t: float) -> float:
+        """lambda (TE included) at the system's current state, from the nodes (a compiled
+        mesh sets no ``monitor``); the kinematics and TE of the user function."""
+        values = {n: np.ravel(mbs.GetNodeOutput(n, exu.OutputVariableType.Coordinates))
+                  for n in self.nodes}
+        q = [float(values[n][c]) for n, c in self.coordinates]
+        lam = self.kinematics.evaluate(FLOAT_OPS, t, q, [0.0] * len(q))[1]
+        return lam - transmission_error_kernel(t, *self.law.te.kernel_args())[0]
 
 
 def mesh_gradient_terms(gear1: GearBody, gear2: GearBody, line: LineOfAction,
@@ -456,7 +466,8 @@ def add_gear_mesh(mbs: exu.MainSystem, gear1: GearBody, gear2: GearBody, law: Me
                          gradient=grad, line=line, law=law, backend=backend, monitor=monitor,
                          user_function=uf, mesh_angle_index=i_spin1, carrier_index=kin.i_carrier,
                          mesh_angle_offset_rad=float(mesh_angle_offset_rad),
-                         reference_function=reference, kinematics=kin, symbolic=symbolic)
+                         reference_function=reference, kinematics=kin,
+                         compiled_force=symbolic)
 
 
 def mesh_kernels(law: MeshForceLaw, backend: str) -> tuple[Callable, Callable, tuple, tuple]:
@@ -581,7 +592,8 @@ def merge_compiled_meshes(mbs: exu.MainSystem, meshes: list[GearMeshItems]
             mbs.DeleteObject(other, deleteDependentItems=False, suppressWarnings=True)
         else:
             mbs.SetObjectParameter(other, "forceUserFunction", 0)
-    return [dataclasses.replace(m, object=obj, user_function=sym.user_function, symbolic=sym)
+    return [dataclasses.replace(m, object=obj, user_function=sym.user_function,
+                                compiled_force=sym)
             for m in meshes]
 
 

@@ -371,9 +371,12 @@ def add_bevel_pair(mbs: exu.MainSystem, table: MeshStiffnessTable, geometry: Any
     ``body`` "rigid": NodeRigidBodyRxyz gears (attach shafts and couplings to their markers;
     free tilts possible); "lumped": NodePoint + Node1D gears with the mesh deflection as a
     coordinate (:class:`LumpedPairItems`: constant mass matrix, 2-coordinate mesh object,
-    locked tilts only). None: "lumped" for ``kernel_backend="compiled"``, else "rigid".
-    ``kernel_backend`` "compiled": the whole law as one Exudyn symbolic expression tree
-    (:mod:`exudyn_bevel.multibody.symbolic_mesh`; lumped bodies; no Python call in a step).
+    locked tilts only). None: "lumped" for ``kernel_backend="compiled"`` with locked tilts,
+    else "rigid".
+    ``kernel_backend`` "compiled": the law without a Python call in a step
+    (:mod:`exudyn_bevel.multibody.compiled`): on lumped bodies in either implementation; on
+    rigid bodies (free tilts) natively only, since their mesh object has 12 coordinates and
+    Exudyn's symbolic functions take 7.
 
     ``initial_state`` None starts from :func:`static_equilibrium` at ``theta1_start_rad``.
     Drive "torque": T1 = T2 R1/R2 on gear 1, -T2 on gear 2 (paper). Drive "speed": an ideal
@@ -394,16 +397,23 @@ def add_bevel_pair(mbs: exu.MainSystem, table: MeshStiffnessTable, geometry: Any
     it out for the fixed-step solvers.
     """
     check_choice("kernel_backend", kernel_backend, KERNEL_BACKENDS)
-    body = ("lumped" if kernel_backend == "compiled" else "rigid") if body is None else body
+    free_tilts = bearings is not None and (bearings.tilt_stiffness1_Nm_per_rad is not None
+                                           or bearings.tilt_stiffness2_Nm_per_rad is not None)
+    if body is None:
+        body = "lumped" if kernel_backend == "compiled" and not free_tilts else "rigid"
     check_choice("body", body, ("rigid", "lumped"))
-    if kernel_backend == "compiled" and body != "lumped":
-        raise ParameterError("kernel_backend = 'compiled' needs body = 'lumped' (the symbolic "
-                             "mesh sees at most 7 coordinates); valid bodies: 'lumped'")
-    if body == "lumped" and (bearings is not None and (
-            bearings.tilt_stiffness1_Nm_per_rad is not None
-            or bearings.tilt_stiffness2_Nm_per_rad is not None)):
-        raise ParameterError("free tilts (tilt_stiffness*_Nm_per_rad) need body = 'rigid', "
-                             "i.e. kernel_backend = 'python' or 'numba'")
+    if kernel_backend == "compiled" and body == "rigid":
+        from exudyn_bevel.multibody.compiled import compiled_implementation
+        if compiled_implementation() != "native":
+            raise ParameterError(
+                "kernel_backend = 'compiled' on rigid bodies (free tilts) needs the native "
+                "implementation (the rigid pair's mesh sees 12 coordinates, Exudyn's symbolic "
+                "functions at most 7); valid: body = 'lumped' with locked tilts, or "
+                "kernel_backend = 'python' / 'numba'")
+    if body == "lumped" and free_tilts:
+        raise ParameterError("free tilts (tilt_stiffness*_Nm_per_rad) need body = 'rigid' "
+                             "(kernel_backend 'compiled' with the native implementation, "
+                             "'python' or 'numba')")
     if kernel_backend == "numba":
         try:
             compiled_kernels()
@@ -531,7 +541,12 @@ def add_bevel_pair(mbs: exu.MainSystem, table: MeshStiffnessTable, geometry: Any
         torques_Nm=torques, nominal_speed_rad_s=omega, prescribed_theta1=prescribed,
         meta={"mesh": law.summary(), "tilts_locked": locked, "drive": operating.drive,
               "kernel_backend": kernel_backend, "_monitor": connector.monitor,
-              "_user_function": connector.user_function, "connector": connector})
+              "_user_function": connector.user_function, "connector": connector,
+              # a compiled connector sets no monitor: the runner reads lambda from the nodes
+              "_lambda_reader": connector.read_lambda if kernel_backend == "compiled"
+              else None,
+              "compiled_implementation": None if connector.compiled_force is None
+              else connector.compiled_force.implementation})
 
 
 @dataclass(frozen=True)
@@ -567,7 +582,7 @@ class LumpedPairItems:
     torques_Nm: tuple[float, float]
     nominal_speed_rad_s: float
     prescribed_theta1: tuple[float, float] | None
-    symbolic: Any = None               #: the SymbolicMeshForce (kept alive with the items)
+    compiled_force: Any = None         #: the compiled force (kept alive with the items)
     tilts_locked: bool = True
     meta: dict = field(default_factory=dict)
 
@@ -715,7 +730,7 @@ def _add_lumped_pair(mbs: exu.MainSystem, law: MeshForceLaw, frames: _Frames, st
         sensors=sensors, law=law, gradient=grad, paper_map=paper_map, theta2_map=w,
         matrices=(mass, stiff, damp, f0), initial_state=state, drive=operating.drive,
         torques_Nm=(t1, -t2), nominal_speed_rad_s=omega, prescribed_theta1=prescribed,
-        symbolic=symbolic,
+        compiled_force=symbolic,
         meta={"mesh": law.summary(), "tilts_locked": (True, True), "drive": operating.drive,
               "kernel_backend": kernel_backend, "_monitor": [0.0],
               "_lambda_reader": read_lambda, "_user_function": uf,

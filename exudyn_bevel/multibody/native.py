@@ -19,6 +19,7 @@ Exudyn's symbolic functions.
 """
 from __future__ import annotations
 
+import gc
 import weakref
 from collections import deque
 from dataclasses import dataclass, field
@@ -65,6 +66,10 @@ class _SlotPool:
         self.free: deque[int] = deque(range(_ext.N_SLOTS)) if _ext is not None else deque()
 
     def take(self) -> int:
+        if not self.free:
+            # forces held only by reference cycles (a model and its items) wait for the cyclic
+            # collector: collect them before refusing
+            gc.collect()
         if not self.free:
             raise ParameterError(f"native forces: all {_ext.N_SLOTS} slots are held by live "
                                  "models; valid: at most that many compiled force objects "
