@@ -409,9 +409,9 @@ def test_bad_input():
     sc, mbs = _system()
     with pytest.raises(ParameterError, match="kernel_backend"):
         mdl.add_bevel_pair(mbs, table, GearPair(), kernel_backend="fast")
-    with pytest.raises(ParameterError, match="tilt"):
+    with pytest.raises(ParameterError, match="free tilts .* need body = 'rigid'"):
         mdl.add_bevel_pair(mbs, table, GearPair(), bearings=Bearings(
-            tilt_stiffness1_Nm_per_rad=1e7), kernel_backend="compiled")
+            tilt_stiffness1_Nm_per_rad=1e7), kernel_backend="compiled", body="lumped")
     with pytest.raises(ParameterError, match="parallel"):
         line_of_action("spur", GearBody(spin=(0, 0), axis=Z, centre_m=[0, 0, 0], teeth=18),
                        GearBody(spin=(1, 0), axis=[0, 1, 0], centre_m=[0.1, 0, 0], teeth=36),
