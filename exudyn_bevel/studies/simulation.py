@@ -532,6 +532,8 @@ def run_parameters(cfg: RunConfig, table: MeshStiffnessTable,
         "contact": mesh.contact, "solver": cfg.solver.solver,
         "step_s": meta.get("step_s", cfg.solver.step_s),
         "step_requested_s": cfg.solver.step_s,
+        # native or symbolic (kernel_backend compiled), else None
+        "compiled_implementation": meta.get("compiled_implementation"),
         "sample_rate_hz": cfg.solver.sample_rate_hz, "duration_s": cfg.solver.duration_s,
         "stiffness_table": "stiffness.csv",
         "faults": [f.describe() for f in cfg.faults],
@@ -673,8 +675,6 @@ def _simulate_into(cfg: RunConfig, table: MeshStiffnessTable, out: Path,
     params = run_parameters(cfg, table, result.response)
     params.update({"failed": False, "wall_s": result.info["run_wall_s"],
                    "steps": result.response.meta.get("steps"),
-                   "compiled_implementation":
-                   result.response.meta.get("compiled_implementation"),
                    "warnings": result.info["warnings"], "acceleration": acceleration,
                    "oversampling": result.info["oversampling"],
                    "solver_end_s": result.info["solver_end_s"]})
