@@ -422,6 +422,10 @@ def test_drivetrain_command_hook(tmp_path, capsys):
                                                  overwrite=False, quiet=False)) == 0
     assert "motor -> spur -> bevel -> load" in capsys.readouterr().out
     assert (out / "meshes.csv").exists() and (out / "drivetrain.json").exists()
+    import json
+    record = json.loads((out / "drivetrain.json").read_text())
+    # the config's kernel_backend, and no compiled implementation for the Python path
+    assert (record["backend"], record["compiled_implementation"]) == ("python", None)
 
 
 def test_pi_motor_lags_by_its_torque_over_ki():

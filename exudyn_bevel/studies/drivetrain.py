@@ -80,6 +80,9 @@ class DrivetrainRun:
     #: the named sensors' records (``[[sensor]]``): m/s^2 (translation) or rad/s^2 (rotation)
     sensors: dict[str, np.ndarray] = field(default_factory=dict)
     oversampling: int = 1         #: solver output rate / record rate
+    backend: str = "python"       #: the force backend it ran with
+    #: "native" or "symbolic" for backend "compiled" (multibody.compiled), else None
+    compiled_implementation: str | None = None
 
     def spin(self, member: str) -> tuple[np.ndarray, np.ndarray]:
         """Angle and rate of a member's spin coordinate over the run."""
@@ -251,6 +254,10 @@ def run_drivetrain(description: DrivetrainDescription, solver: SolverSettings | 
     h, n_steps, t_end = solver_steps(fast_solver)
     sc = exu.SystemContainer()
     mbs = sc.AddSystem()
+    implementation = None
+    if backend == "compiled":
+        from exudyn_bevel.multibody.compiled import compiled_implementation
+        implementation = compiled_implementation()
     items = add_drivetrain(mbs, description, backend=backend, laws=laws,
                            planetary_tables=planetary_tables)
     node_sensors = []
@@ -313,7 +320,8 @@ def run_drivetrain(description: DrivetrainDescription, solver: SolverSettings | 
     sensors = {sn.name: a @ sensor_weights(mbs, items, sn) for sn in description.sensors}
     return DrivetrainRun(t_s=t, q=q, v=v, a=a, mesh_lambda_m=lam, mesh_force_N=force,
                          items=items, mbs=mbs, static=static, wall_s=wall, step_s=h,
-                         cpu_s=cpu, sensors=sensors, oversampling=factor)
+                         cpu_s=cpu, sensors=sensors, oversampling=factor, backend=backend,
+                         compiled_implementation=implementation)
 
 
 def body_coordinates(mbs, items: DrivetrainItems, body: str
@@ -441,6 +449,7 @@ def write_drivetrain(run: DrivetrainRun, out_dir: str | Path) -> dict[str, Path]
         "nominal_rates": dict(zip(names, static_v[0])),
         "static_coordinates": dict(zip(names, static_q[0])),
         "static_residual_N": run.static.residual_N, "step_s": run.step_s,
+        "backend": run.backend, "compiled_implementation": run.compiled_implementation,
         "wall_s": run.wall_s,
         "wall_s_per_simulated_s": run.wall_s / duration if duration > 0 else None})
     return paths
