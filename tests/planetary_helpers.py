@@ -31,3 +31,14 @@ def sun_torque_static(params: PlanetaryStageParameters, torque: float
     q = mbs.systemData.GetODE2Coordinates()
     mdl.ode2_mass_and_residual(mbs, q, np.zeros_like(q), 0.0)
     return sc, mbs, items, q
+
+
+def central_gradient(energy, q: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """dV/dq by central differences, step ``steps[j]`` in coordinate j (an independent check
+    of a generalised force: Q = -dV/dq)."""
+    grad = np.zeros(q.size)
+    for j, h in enumerate(steps):
+        e = np.zeros(q.size)
+        e[j] = h
+        grad[j] = (energy(q + e) - energy(q - e)) / (2 * h)
+    return grad

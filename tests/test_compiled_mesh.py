@@ -212,6 +212,7 @@ def test_planet_bearing_split_is_minus_the_potential_gradient_and_compiles(pin_e
     compiled function equals the Python one."""
     from exudyn_bevel.multibody.planetary import (_planet_bearing_user_function,
                                                   planet_bearing_stiffness)
+    from planetary_helpers import central_gradient
     k, c0 = 1e8, np.array([0.05, 0.03, 0.0])
     tangent = np.array([-c0[1], c0[0], 0.0]) / np.linalg.norm(c0)
     pin0 = c0 + pin_error_m * tangent
@@ -232,12 +233,7 @@ def test_planet_bearing_split_is_minus_the_potential_gradient_and_compiles(pin_e
         q = rng.normal(0.0, 1e-4, 6)
         q[5] = rng.uniform(-30.0, 30.0)
         total = np.array(py_uf(mbs, 0.0, 0, list(q), [0.0] * 6)) - stiff @ q
-        grad = np.zeros(6)
-        for j in range(6):
-            h = 1e-7 if j == 5 else 1e-9
-            e = np.zeros(6)
-            e[j] = h
-            grad[j] = (energy(q + e) - energy(q - e)) / (2 * h)
+        grad = central_gradient(energy, q, [1e-9] * 5 + [1e-7])
         # central differences: truncation ~h^2 V''' and rounding ~eps V / h (V ~ k pin0^2)
         np.testing.assert_allclose(total, -grad, rtol=0, atol=1e-6 * k * 0.06)
         got = np.array(sym.evaluate(mbs, 0.0, list(q), [0.0] * 6))

@@ -6,7 +6,6 @@ tables) is in tests/test_compiled_mesh.py, run for both implementations.
 """
 from __future__ import annotations
 
-import dataclasses
 import gc
 
 import exudyn as exu
@@ -17,12 +16,21 @@ from exudyn.itemInterface import NodeGenericODE2, ObjectGenericODE2, SensorNode
 from exudyn_bevel.config import RunConfig
 from exudyn_bevel.errors import ParameterError
 from exudyn_bevel.gears.faults import ToothFault
+from exudyn_bevel.gears.geometry import GearPair
 from exudyn_bevel.gears.stiffness import mesh_stiffness_table
 from exudyn_bevel.multibody import compiled, native
-from exudyn_bevel.multibody.parameters import MeshModel, SolverSettings
-from exudyn_bevel.studies.simulation import run
+from exudyn_bevel.multibody.expression_ops import FLOAT_OPS, Const, add
+from exudyn_bevel.multibody.gear_mesh import MeshKinematics, _python_user_function
+from exudyn_bevel.multibody.mesh_force import build_mesh_law, mesh_force_series
+from exudyn_bevel.multibody.model import (_two_coordinate_user_function,
+                                          compiled_pair_mesh_force, run_pair)
+from exudyn_bevel.multibody.parameters import (Bearings, Inertia, MeshModel, Operating,
+                                               SolverSettings)
+from synthetic_tables import synthetic_table
 
 ext = native._ext
+#: a mesh object over [theta1, s]: the table angle and lambda = s (the lumped pair's mesh)
+_S_THETA = MeshKinematics(n_q=2, linear=Const((0.0, 1.0)), i_spin1=0, offset_rad=0.0)
 
 
 def _one_mesh_system(user_function, n_steps: int):
@@ -54,15 +62,9 @@ def _one_mesh_system(user_function, n_steps: int):
 
 @pytest.fixture(scope="module")
 def pair_force():
-    from exudyn_bevel.gears.geometry import GearPair
-    from exudyn_bevel.multibody.expression_ops import Const
-    from exudyn_bevel.multibody.gear_mesh import MeshKinematics
-    from exudyn_bevel.multibody.mesh_force import build_mesh_law
-    from exudyn_bevel.multibody.parameters import Inertia, Operating
-    from synthetic_tables import synthetic_table
     law = build_mesh_law(synthetic_table(broken=2), GearPair(), Inertia(),
                          Operating(te_amplitude_m=3e-6, te_frequency_hz=700.0), MeshModel())
-    kin = MeshKinematics(n_q=2, linear=Const((0.0, 1.0)), i_spin1=0, offset_rad=0.0)
+    kin = _S_THETA
     return native.native_connectors_force([law], [kin]), law, kin
 
 
@@ -101,7 +103,6 @@ def test_native_run_equals_python_run_along_the_trajectory(pair_force):
     """The same 2000-step solve with the native function and with the Python kernel of the
     same kinematics (gear_mesh's reference): identical operations, so identical states."""
     force, law, kin = pair_force
-    from exudyn_bevel.multibody.gear_mesh import _python_user_function
     python = _python_user_function(kin, law, [0.0], "python")
     a = _one_mesh_system(force.user_function, 2000)
     b = _one_mesh_system(python, 2000)
@@ -109,31 +110,29 @@ def test_native_run_equals_python_run_along_the_trajectory(pair_force):
 
 
 @pytest.mark.parametrize("fault", ["healthy", "broken"])
-def test_paper_pair_native_equals_python_kernel_run(fault):
-    """The paper's pair on the lumped path: native = the same lumped model with the Python
-    kernel ("numba"'s model is rigid; the lumped Python mesh function is the reference): y1
-    acceleration equal to rounding of the solver's sums (the mesh forces are bitwise equal, the
-    states then too): 1e-12 relative."""
-    from exudyn_bevel.multibody.model import run_pair  # noqa: F401  (import check)
-    faults = (ToothFault(fault),) if fault != "healthy" else (ToothFault(),)
-    solver = SolverSettings(duration_s=0.02)
-    cfg = RunConfig(faults=faults, solver=solver)
+def test_paper_pair_native_run_equals_the_python_runs(fault):
+    """The paper's pair, 20 ms: the native lumped run equals the same lumped model with the
+    pair's Python mesh function state for state (bitwise forces, the same solver sums). The
+    other models of the same equations agree to rounding: the rigid-body Python model
+    (2e-10 of the largest acceleration measured: another assembly, its mass matrix solved at
+    every stage; 1e-8 bounds it) and the symbolic tree (3e-11 measured: another evaluation
+    order; 1e-9)."""
+    cfg = RunConfig(faults=(ToothFault(fault),) if fault != "healthy" else (ToothFault(),))
     table = mesh_stiffness_table(cfg.gear_pair, cfg.faults, cfg.stiffness)
-    native = run(cfg, table=table)
-    assert native.response.meta["compiled_implementation"] == "native"
+    kw = dict(inertia=cfg.inertia, bearings=cfg.bearings, operating=cfg.operating,
+              mesh=cfg.mesh, solver=SolverSettings(duration_s=0.02))
+    native = run_pair(table, cfg.gear_pair, kernel_backend="compiled", **kw)
+    assert native.meta["compiled_implementation"] == "native"
+    lumped = run_pair(table, cfg.gear_pair, kernel_backend="python", body="lumped", **kw)
+    for name in ("q", "q_t", "q_tt"):
+        assert np.array_equal(getattr(native, name), getattr(lumped, name)), name
+    rigid = run_pair(table, cfg.gear_pair, kernel_backend="python", **kw)
     with compiled.using_implementation("symbolic"):
-        symbolic = run(cfg, table=table)
-    assert symbolic.response.meta["compiled_implementation"] == "symbolic"
-    python = run(cfg.replace(solver=dataclasses.replace(solver, kernel_backend="python")),
-                 table=table)
-    y_n = native.response.y1_acceleration
-    y_p = python.response.y1_acceleration
-    scale = float(np.max(np.abs(y_p)))
-    # python is the rigid-body model: another discretisation of the same equations (tilts
-    # locked), 1e-6 of the largest acceleration bounds the difference of the two models here
-    assert np.max(np.abs(y_n - y_p)) <= 1e-6 * scale
-    # the two compiled implementations: the same model, forces equal to ~1e-13 relative
-    assert np.max(np.abs(y_n - symbolic.response.y1_acceleration)) <= 1e-9 * scale
+        symbolic = run_pair(table, cfg.gear_pair, kernel_backend="compiled", **kw)
+    assert symbolic.meta["compiled_implementation"] == "symbolic"
+    scale = float(np.max(np.abs(rigid.q_tt)))
+    assert np.max(np.abs(native.q_tt - rigid.q_tt)) <= 1e-8 * scale
+    assert np.max(np.abs(native.q_tt - symbolic.q_tt)) <= 1e-9 * scale
 
 
 def test_bad_use_is_refused_by_name(monkeypatch, pair_force):
@@ -153,14 +152,8 @@ def test_bad_use_is_refused_by_name(monkeypatch, pair_force):
 
 def test_slots_are_released_with_their_force():
     """A collected force gives its slot back (a study builds many models in one process)."""
-    from exudyn_bevel.multibody.expression_ops import Const
-    from exudyn_bevel.multibody.gear_mesh import MeshKinematics
-    from exudyn_bevel.multibody.mesh_force import build_mesh_law
-    from exudyn_bevel.gears.geometry import GearPair
-    from exudyn_bevel.multibody.parameters import Inertia, Operating
-    from synthetic_tables import synthetic_table
     law = build_mesh_law(synthetic_table(), GearPair(), Inertia(), Operating(), MeshModel())
-    kin = MeshKinematics(n_q=2, linear=Const((0.0, 1.0)), i_spin1=0, offset_rad=0.0)
+    kin = _S_THETA
     free = len(native._POOL.free)
     for _ in range(3 * ext.N_SLOTS):
         f = native.native_connectors_force([law], [kin])
@@ -176,10 +169,6 @@ def test_native_force_series_equals_the_python_loop(contact):
     """The output sampling's force and stiffness at 20,000 random states (angles over many
     periods, both flanks and the gap, non-finite states): the Python kernel's loop to the bit,
     NaN exactly where a state is not finite."""
-    from exudyn_bevel.gears.geometry import GearPair
-    from exudyn_bevel.multibody.mesh_force import build_mesh_law, mesh_force_series
-    from exudyn_bevel.multibody.parameters import Inertia, Operating
-    from synthetic_tables import synthetic_table
     law = build_mesh_law(synthetic_table(broken=2), GearPair(), Inertia(), Operating(),
                          MeshModel(contact=contact, damping_mode="instantaneous"))
     rng = np.random.default_rng(11)
@@ -201,7 +190,6 @@ def test_tape_replays_the_float_operations_exactly():
     dot and combine with constant vectors, float constants on either side) recorded once and
     replayed in C++ equals the float evaluation to the bit at 2000 random states; a branch on
     a state cannot be recorded and says so."""
-    from exudyn_bevel.multibody.expression_ops import FLOAT_OPS, Const, TAPE_OPS, add
 
     a, b = Const((0.5, 0.0, -2.0, 1.0)), Const((0.0, 3.0, 0.0, 0.25))
 
@@ -224,7 +212,6 @@ def test_tape_replays_the_float_operations_exactly():
         native.native_generic_force(1, lambda ops, t, q, q_t: [1.0 if q[0] > 0 else 0.0])
     with pytest.raises(ValueError, match="returns 2 entries for n = 3"):
         native.native_generic_force(3, lambda ops, t, q, q_t: [q[0], q[1]])
-    assert TAPE_OPS.cos(0.0) == 1.0          # constants stay constants
 
 
 def test_tape_refuses_instructions_outside_itself():
@@ -247,12 +234,6 @@ def test_lumped_pair_mesh_force_equals_its_python_function(speed_drive):
     """The lumped pair's [theta1, s] mesh object, torque drive (theta1 a coordinate) and speed
     drive (theta1 = theta0 + Omega t): the native force equals the pair's Python function to
     the bit at random states over both flanks and the gap, with the TE."""
-    from exudyn_bevel.gears.geometry import GearPair
-    from exudyn_bevel.multibody.mesh_force import build_mesh_law
-    from exudyn_bevel.multibody.model import (_two_coordinate_user_function,
-                                              compiled_pair_mesh_force)
-    from exudyn_bevel.multibody.parameters import Inertia, Operating
-    from synthetic_tables import synthetic_table
     law = build_mesh_law(synthetic_table(broken=3), GearPair(), Inertia(),
                          Operating(te_amplitude_m=2e-6, te_frequency_hz=650.0), MeshModel())
     prescribed = (0.3, 31.4) if speed_drive else None
@@ -279,10 +260,6 @@ def test_rigid_pair_with_free_tilts_runs_compiled_and_equals_python():
     """Free tilts need rigid bodies, whose mesh object has 12 coordinates: beyond Exudyn's
     symbolic functions, within the native ones. The compiled rigid run is the Python rigid
     run with the mesh force computed in C++ (bitwise the same force): identical records."""
-    from exudyn_bevel.gears.geometry import GearPair
-    from exudyn_bevel.multibody.model import run_pair
-    from exudyn_bevel.multibody.parameters import Bearings
-    from synthetic_tables import synthetic_table
     bearings = Bearings(tilt_stiffness1_Nm_per_rad=2e6, tilt_stiffness2_Nm_per_rad=3e6)
     solver = SolverSettings(duration_s=0.01)
     runs = {b: run_pair(synthetic_table(broken=2), GearPair(), bearings=bearings, solver=solver,

@@ -28,6 +28,7 @@ from exudyn_bevel.multibody.expression_ops import FLOAT_OPS
 from exudyn_bevel.studies.modes import (load_stages, planetary_system, run_modes,
                                         stage_modes)
 from test_planetary_modes import clusters, consistent_stage, lin_parker, rigid_rotation
+from planetary_helpers import central_gradient
 
 #: out-of-plane data added to Lin & Parker's example (their Table 1 has none): supports and
 #: planet bearings as stiff axially as radially (1e8 N/m), tilting 1e6 N m/rad, 20 mm face
@@ -278,12 +279,7 @@ def test_out_of_plane_forces_are_minus_the_potential_gradient_and_compile(implem
             q = rng.normal(0.0, 1e-4, 7)
             q[6] = rng.uniform(-20.0, 20.0)
             force = np.array(build(FLOAT_OPS, list(q)))
-            grad = np.zeros(7)
-            for j in range(7):
-                h = 1e-6 if j == 6 else 1e-9
-                e = np.zeros(7)
-                e[j] = h
-                grad[j] = (energy(q + e) - energy(q - e)) / (2 * h)
+            grad = central_gradient(energy, q, [1e-9] * 6 + [1e-6])
             # central differences of a quadratic (exact but for rounding ~eps V / h) and of
             # sin/cos in phi (h^2): 1e-6 of the largest force bounds both
             scale = float(np.abs(force).max())

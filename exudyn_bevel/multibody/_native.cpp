@@ -24,6 +24,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -94,6 +95,7 @@ struct Kinematics {
     double theta0 = 0, omega = 0, r1 = 0;
     int i_carrier = -1;      // -1: fixed frame
     double k1 = 0, pv = 0, qv = 0, rv = 0, spin_term = 0;
+    mutable StdVector grad;  // dlambda/dq of a carrier mesh (no allocation per call)
 };
 
 struct Mesh {
@@ -293,7 +295,8 @@ void add_mesh_force(const Mesh& m, double t, const StdVector& q, const StdVector
     lam -= te.first;
     f = mesh_force(theta, lam, lam_t - te.second, m.law);
     // grad = linear + c a_p + s a_q + dlam_dphi e_carrier (expression_ops.combine)
-    StdVector grad(K.linear);
+    StdVector& grad = K.grad;
+    std::copy(K.linear.begin(), K.linear.end(), grad.begin());
     for (const auto& iv : K.a_p) grad[iv.first] += c * iv.second;
     for (const auto& iv : K.a_q) grad[iv.first] += s * iv.second;
     grad[K.i_carrier] += dlam_dphi * 1.0;
@@ -392,6 +395,7 @@ Mesh make_mesh(const LawArgs& la, const TEArgs& ta, const KinArgs& ka) {
         K.i_carrier >= K.n_q || K.i_spin1 >= K.n_q || (!K.prescribed && K.i_spin1 < 0))
         throw std::invalid_argument("mesh kinematics: inconsistent coordinates");
     K.linear_s = sparse_of(K.linear);
+    K.grad.assign(K.linear.size(), 0.0);
     K.a_p = sparse_of(a_p);
     K.a_q = sparse_of(a_q);
     return m;

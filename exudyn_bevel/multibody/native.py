@@ -38,7 +38,7 @@ except ImportError as err:  # not built (no compiler at install time, or not Lin
     _ext = None
     _IMPORT_ERROR = str(err)
 
-__all__ = ["NativeForce", "native_status", "native_available", "native_connectors_force",
+__all__ = ["NativeForce", "native_status", "native_connectors_force",
            "native_generic_force", "native_force_series"]
 
 
@@ -53,10 +53,6 @@ def native_status() -> tuple[bool, str]:
                        f"(module: {_ext.INTERNALS_ID}); rebuild with "
                        "EXUDYN_BEVEL_PYBIND11_ABI set to Exudyn's ABI tag")
     return True, "native C++ forces"
-
-
-def native_available() -> bool:
-    return native_status()[0]
 
 
 class _SlotPool:

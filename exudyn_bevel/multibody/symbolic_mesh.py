@@ -33,9 +33,8 @@ import exudyn as exu
 from exudyn_bevel.errors import ParameterError
 from exudyn_bevel.multibody.mesh_force import MeshForceLaw
 
-__all__ = ["SymbolicMeshForce", "symbolic_mesh_force", "symbolic_connector_force",
-           "symbolic_connectors_force", "SymbolicForce", "symbolic_generic_force",
-           "SYMBOLIC_MAX_COORDINATES",
+__all__ = ["SymbolicMeshForce", "symbolic_mesh_force", "symbolic_connectors_force",
+           "SymbolicForce", "symbolic_generic_force", "SYMBOLIC_MAX_COORDINATES",
            "mesh_force_cells", "law_period"]
 
 esym = exu.symbolic
@@ -508,23 +507,6 @@ def _compiled(mbs: exu.MainSystem, n: int, build, name: str):
     return uf, [t, item, q, q_t, ret, fn, ops], n_leaves
 
 
-def symbolic_connector_force(mbs: exu.MainSystem, law: MeshForceLaw, kinematics: Any
-                             ) -> SymbolicMeshForce:
-    """The compiled forceUserFunction of a gear-mesh connector over all of its coordinates:
-    ``Q = -F(theta, lambda, lambda') dlambda/dq`` with lambda, its rate, the table angle and
-    the gradient from ``kinematics`` (:class:`exudyn_bevel.multibody.gear_mesh.MeshKinematics`,
-    the same formulas as the Python user function, here with :class:`SymbolicOps`).
-
-    The return value is the product ``(-F) * G`` of the scalar tree and the gradient vector:
-    Exudyn evaluates the scalar of a scalar-vector product once (a vector of per-entry
-    products would evaluate the whole tree once per entry; measured 8x slower for 7 entries).
-    At most :data:`SYMBOLIC_MAX_COORDINATES` coordinates.
-    """
-    uf, keep, n_leaves = _compiled(mbs, int(kinematics.n_q),
-                                   _connectors_build([law], [kinematics]), "gear_mesh_symbolic")
-    return SymbolicMeshForce(user_function=uf, n_leaves=n_leaves, law=law, _keep=keep)
-
-
 def _connectors_build(laws: list[MeshForceLaw], kinematics: list[Any]):
     """``build(ops, t, q, q_t)`` of :func:`_compiled` returning ``sum_j (-F_j) G_j`` of the
     meshes (their kinematics over the same coordinates) and the number of tree leaves."""
@@ -545,8 +527,17 @@ def _connectors_build(laws: list[MeshForceLaw], kinematics: list[Any]):
 
 def symbolic_connectors_force(mbs: exu.MainSystem, laws: list[MeshForceLaw],
                               kinematics: list[Any]) -> SymbolicMeshForce:
-    """One compiled forceUserFunction for several meshes over the same coordinates (their
-    kinematics already over them): ``sum_j (-F_j) G_j`` (:func:`symbolic_connector_force`)."""
+    """The symbolic forceUserFunction of one or several gear-mesh connectors over the same
+    coordinates: ``Q = sum_j -F_j(theta, lambda, lambda') dlambda_j/dq`` with lambda, its rate,
+    the table angle and the gradient from each ``kinematics``
+    (:class:`exudyn_bevel.multibody.gear_mesh.MeshKinematics`, the same formulas as the Python
+    user function, here with :class:`SymbolicOps`).
+
+    Each term is the product ``(-F) * G`` of the scalar tree and the gradient vector: Exudyn
+    evaluates the scalar of a scalar-vector product once (a vector of per-entry products would
+    evaluate the whole tree once per entry; measured 8x slower for 7 entries). At most
+    :data:`SYMBOLIC_MAX_COORDINATES` coordinates.
+    """
     uf, keep, n_leaves = _compiled(mbs, int(kinematics[0].n_q),
                                    _connectors_build(laws, kinematics), "gear_meshes_symbolic")
     return SymbolicMeshForce(user_function=uf, n_leaves=n_leaves, law=laws[0], _keep=keep)
